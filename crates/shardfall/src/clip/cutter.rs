@@ -1,0 +1,138 @@
+//! The public face of the cutter: options, errors, the reusable [`Fracturer`].
+
+use crate::fragment::FragmentSet;
+use crate::mesh::{Mesh, MeshError};
+use crate::pattern::{Pattern, PatternError};
+use crate::placement::Placement;
+
+/// Options of [`Fracturer::fracture`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct FractureOptions {
+    /// Density in kg/m³ used for fragment mass and inertia. Default 1 (mass = volume).
+    pub density: f64,
+    /// Metres per UV unit of the planar projection on caps. Default 1.
+    pub uv_scale: f64,
+}
+
+impl Default for FractureOptions {
+    fn default() -> Self {
+        FractureOptions { density: 1.0, uv_scale: 1.0 }
+    }
+}
+
+impl FractureOptions {
+    /// These options with another density.
+    #[must_use]
+    pub fn with_density(mut self, density: f64) -> Self {
+        self.density = density;
+        self
+    }
+}
+
+/// Counters of the last fracture, for reports and benchmarks.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FractureStats {
+    /// Cells that received at least one piece.
+    pub cells_touched: usize,
+    /// Triangles copied whole into one cell.
+    pub triangles_whole: usize,
+    /// Triangles that crossed cell faces and were clipped.
+    pub triangles_clipped: usize,
+    /// Cap faces built.
+    pub caps: usize,
+    /// Caps that needed the fallback triangulation.
+    pub cap_fallbacks: usize,
+    /// Zero-area triangles dropped from the input.
+    pub degenerate_dropped: usize,
+}
+
+/// Why a fracture could not be done.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FractureError {
+    /// The mesh failed validation (NaN, bad index, empty...).
+    #[error("invalid mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// The mesh is not a closed 2-manifold, so it has no inside to fill the caps with.
+    #[error(
+        "mesh is not closed: {boundary_edges} boundary edges, {non_manifold_edges} non-manifold \
+         edges, {inconsistent_edges} edges with inconsistent winding (repair it first)"
+    )]
+    NotClosed {
+        /// Edges used by one triangle only.
+        boundary_edges: usize,
+        /// Edges used by more than two triangles.
+        non_manifold_edges: usize,
+        /// Edges whose two triangles run the same way.
+        inconsistent_edges: usize,
+    },
+    /// The pattern failed validation.
+    #[error("invalid pattern: {0}")]
+    Pattern(#[from] PatternError),
+    /// Scale not positive and finite, or rotation not a unit quaternion.
+    #[error("invalid placement: scale {scale}, the scale must be positive and finite and the rotation a unit quaternion")]
+    InvalidPlacement {
+        /// The scale given.
+        scale: f64,
+    },
+    /// Density or UV scale not positive and finite.
+    #[error("invalid option {name} = {value}: must be positive and finite")]
+    InvalidOption {
+        /// Which option.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The mesh reaches further from the impact than the exact grid can hold.
+    #[error(
+        "mesh extends {extent:.3e} blast radii from the impact, more than the {limit:.1e} the \
+         exact cutter supports; fracture a part of it or use a larger radius"
+    )]
+    ExtentTooLarge {
+        /// Furthest vertex, in blast radii.
+        extent: f64,
+        /// The supported limit.
+        limit: f64,
+    },
+    /// A configuration the symbolic perturbation cannot break (e.g. four co-circular sites
+    /// making three planes of one cell share a line). Pick another pattern or seed.
+    #[error("degenerate pattern: {0}")]
+    DegeneratePattern(String),
+    /// A broken internal invariant: a bug, please report it with the input.
+    #[error("internal error (a bug): {0}")]
+    Internal(String),
+}
+
+/// A reusable cutter: keeps the exact cell complex of the last pattern and its scratch
+/// buffers between calls (like lyon's tessellators).
+#[derive(Default)]
+pub struct Fracturer {
+    stats: FractureStats,
+}
+
+impl Fracturer {
+    /// A new cutter with empty caches.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Counters of the last call.
+    #[must_use]
+    pub fn last_stats(&self) -> &FractureStats {
+        &self.stats
+    }
+
+    /// Cuts `mesh` by every cell of `pattern` (placed by `placement`) that it touches.
+    pub fn fracture(
+        &mut self,
+        mesh: &Mesh,
+        pattern: &Pattern,
+        placement: &Placement,
+        options: &FractureOptions,
+    ) -> Result<FragmentSet, FractureError> {
+        let _ = (mesh, pattern, placement, options);
+        Err(FractureError::Internal("cutter under construction".into()))
+    }
+}

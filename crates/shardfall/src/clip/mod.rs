@@ -1,0 +1,16 @@
+//! The cutter: a mesh and a placed pattern in, closed fragments out, in one pass.
+//!
+//! Every inside/outside decision is exact: the mesh is brought into the pattern frame and
+//! snapped to an integer grid (2^-24 of the blast radius), cell planes become integer
+//! bisectors of snapped sites, and signs are evaluated in 256-bit integers behind an `f64`
+//! filter. Exact zeros are broken by a symbolic perturbation (the mesh moved by
+//! `(ε, ε², ε³)`), so no point ever lies on a plane. New vertices are keyed by their
+//! symbolic origin (mesh edge × plane, triangle × cell edge, cell vertex), which makes
+//! neighbouring fragments share them bit for bit.
+
+mod caps;
+mod complex;
+mod cutter;
+mod triangulate;
+
+pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer};

@@ -1,0 +1,88 @@
+//! Volume, centroid and inertia tensor of a closed triangle mesh (divergence theorem).
+
+use crate::mesh::Mesh;
+use glam::{DMat3, DVec3};
+
+/// Mass properties of a closed solid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassProperties {
+    /// Volume in cubic metres.
+    pub volume: f64,
+    /// Centre of mass (uniform density), world coordinates.
+    pub centroid: DVec3,
+    /// Mass in kilograms for the density it was computed with.
+    pub mass: f64,
+    /// Inertia tensor about the centroid, world axes, kg·m².
+    pub inertia: DMat3,
+}
+
+impl MassProperties {
+    /// Mass properties of a closed, outward-oriented mesh of the given density.
+    ///
+    /// Computed about a local origin (the bounds centre) so large world coordinates lose no
+    /// precision.
+    #[must_use]
+    pub fn of_mesh(mesh: &Mesh, density: f64) -> Self {
+        let origin = mesh.bounds().map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
+        // Integrals of 1, x, y, z, x², y², z², xy, yz, zx over the solid (Tonon / Eberly).
+        let mut v = 0.0;
+        let mut m1 = DVec3::ZERO;
+        let mut m2 = DVec3::ZERO;
+        let mut mx = DVec3::ZERO; // xy, yz, zx
+        for &[a, b, c] in &mesh.indices {
+            let p0 = mesh.positions[a as usize] - origin;
+            let p1 = mesh.positions[b as usize] - origin;
+            let p2 = mesh.positions[c as usize] - origin;
+            let d = p0.dot(p1.cross(p2));
+            v += d;
+            let s = p0 + p1 + p2;
+            m1 += d * s;
+            let sq = |i: usize| {
+                p0[i] * p0[i] + p1[i] * p1[i] + p2[i] * p2[i] + s[i] * s[i]
+            };
+            m2 += d * DVec3::new(sq(0), sq(1), sq(2));
+            let cross = |i: usize, j: usize| {
+                p0[i] * p0[j] + p1[i] * p1[j] + p2[i] * p2[j] + s[i] * s[j]
+            };
+            mx += d * DVec3::new(cross(0, 1), cross(1, 2), cross(2, 0));
+        }
+        let volume = v / 6.0;
+        if volume.abs() < f64::MIN_POSITIVE {
+            return MassProperties { volume, centroid: origin, mass: 0.0, inertia: DMat3::ZERO };
+        }
+        let local_c = m1 / (24.0 * volume);
+        // Second moments about the local origin.
+        let sxx = m2.x / 120.0;
+        let syy = m2.y / 120.0;
+        let szz = m2.z / 120.0;
+        let sxy = mx.x / 120.0;
+        let syz = mx.y / 120.0;
+        let szx = mx.z / 120.0;
+        // Shift to the centroid (parallel axis), per unit density.
+        let c = local_c;
+        let cxx = sxx - volume * c.x * c.x;
+        let cyy = syy - volume * c.y * c.y;
+        let czz = szz - volume * c.z * c.z;
+        let cxy = sxy - volume * c.x * c.y;
+        let cyz = syz - volume * c.y * c.z;
+        let czx = szx - volume * c.z * c.x;
+        let inertia = DMat3::from_cols(
+            DVec3::new(cyy + czz, -cxy, -czx),
+            DVec3::new(-cxy, cxx + czz, -cyz),
+            DVec3::new(-czx, -cyz, cxx + cyy),
+        ) * density;
+        MassProperties { volume, centroid: origin + c, mass: volume * density, inertia }
+    }
+
+    /// The same properties for another density.
+    #[must_use]
+    pub fn with_density(&self, density: f64) -> Self {
+        let ratio = if self.mass != 0.0 { density * self.volume / self.mass } else { 0.0 };
+        MassProperties {
+            volume: self.volume,
+            centroid: self.centroid,
+            mass: self.volume * density,
+            inertia: self.inertia * ratio,
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! # Shardfall
+//!
+//! Run-time destruction of environment meshes: buildings crumble into rock-like pieces,
+//! trees splinter. This crate is the engine-agnostic core: mesh I/O, seeded fracture
+//! patterns, and an exact, watertight Voronoi cutter.
+//!
+//! ```
+//! use shardfall::prelude::*;
+//!
+//! // A closed mesh (here a box), a concrete pattern of 16 cells, placed at the impact.
+//! let mesh = shardfall::mesh::primitives::cuboid(glam::DVec3::splat(0.5));
+//! let pattern = Pattern::concrete(16, 7, SitePacking::Uniform).unwrap();
+//! let placement = Placement::random(7, glam::DVec3::new(0.1, 0.0, -0.2), 0.8);
+//!
+//! let mut fracturer = Fracturer::new();
+//! let set = fracturer.fracture(&mesh, &pattern, &placement, &FractureOptions::default()).unwrap();
+//! let total: f64 = set.fragments.iter().map(|f| f.mass.volume).sum();
+//! assert!((total - 1.0).abs() < 1e-9);
+//! ```
+//!
+//! Modules follow the pipeline: [`mesh`] → [`pattern`] → [`placement`] → [`clip`] →
+//! [`fragment`]. See `ARCHITECTURE.md` for the invariants each stage keeps.
+
+pub mod clip;
+pub mod fragment;
+pub mod math;
+pub mod mesh;
+pub mod pattern;
+pub mod placement;
+
+/// The types most programs need.
+pub mod prelude {
+    pub use crate::clip::{FractureError, FractureOptions, Fracturer};
+    pub use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
+    pub use crate::mesh::{Mesh, SurfaceId};
+    pub use crate::pattern::{Material, Pattern, PatternLibrary, SitePacking};
+    pub use crate::placement::Placement;
+}

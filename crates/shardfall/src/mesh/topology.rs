@@ -1,0 +1,5 @@
+//! Topology (stub).
+/// Topology.
+pub struct Topology {}
+/// Edges.
+pub struct EdgeReport {}

@@ -1,0 +1,3 @@
+//! Library (stub).
+/// Library.
+pub struct PatternLibrary {}
