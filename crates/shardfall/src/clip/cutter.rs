@@ -4,6 +4,9 @@ use crate::fragment::FragmentSet;
 use crate::mesh::{Mesh, MeshError};
 use crate::pattern::{Pattern, PatternError};
 use crate::placement::Placement;
+use crate::mesh::Topology;
+use super::complex::{fingerprint, Complex};
+use super::cut::Cut;
 
 /// Options of [`Fracturer::fracture`].
 #[derive(Clone, Debug, PartialEq)]
@@ -43,7 +46,10 @@ pub struct FractureStats {
     pub caps: usize,
     /// Caps that needed the fallback triangulation.
     pub cap_fallbacks: usize,
-    /// Zero-area triangles dropped from the input.
+    /// Caps whose boundary did not close (self-intersecting input); their fragments are
+    /// reported as not closed.
+    pub cap_failures: usize,
+    /// Triangles with repeated corners dropped from the input.
     pub degenerate_dropped: usize,
 }
 
@@ -109,6 +115,13 @@ pub enum FractureError {
 #[derive(Default)]
 pub struct Fracturer {
     stats: FractureStats,
+    complex: Option<std::sync::Arc<Complex>>,
+}
+
+impl std::fmt::Debug for Fracturer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fracturer").field("stats", &self.stats).finish_non_exhaustive()
+    }
 }
 
 impl Fracturer {
@@ -124,7 +137,30 @@ impl Fracturer {
         &self.stats
     }
 
+    /// Builds (or takes from the cache) the exact complex of `pattern`. Fracturing calls
+    /// this itself; call it ahead of time to keep the first blast as fast as the others.
+    pub fn prepare(&mut self, pattern: &Pattern) -> Result<(), FractureError> {
+        self.complex_for(pattern).map(|_| ())
+    }
+
+    fn complex_for(&mut self, pattern: &Pattern) -> Result<std::sync::Arc<Complex>, FractureError> {
+        let fp = fingerprint(pattern);
+        if let Some(c) = &self.complex {
+            if c.fingerprint == fp {
+                return Ok(c.clone());
+            }
+        }
+        let c = std::sync::Arc::new(Complex::build(pattern)?);
+        self.complex = Some(c.clone());
+        Ok(c)
+    }
+
     /// Cuts `mesh` by every cell of `pattern` (placed by `placement`) that it touches.
+    ///
+    /// The mesh must be a closed, consistently oriented 2-manifold once vertices are welded
+    /// by position. Each fragment is one connected piece of the mesh's volume inside one
+    /// cell; together they fill the mesh exactly, and neighbours share their cut vertices
+    /// bit for bit.
     pub fn fracture(
         &mut self,
         mesh: &Mesh,
@@ -132,7 +168,29 @@ impl Fracturer {
         placement: &Placement,
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
-        let _ = (mesh, pattern, placement, options);
-        Err(FractureError::Internal("cutter under construction".into()))
+        if !placement.is_valid() {
+            return Err(FractureError::InvalidPlacement { scale: placement.scale });
+        }
+        for (name, value) in [("density", options.density), ("uv_scale", options.uv_scale)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(FractureError::InvalidOption { name, value });
+            }
+        }
+        mesh.validate()?;
+        let topo = Topology::new(mesh);
+        let report = topo.edge_report();
+        if !report.is_closed() {
+            return Err(FractureError::NotClosed {
+                boundary_edges: report.boundary_edges,
+                non_manifold_edges: report.non_manifold_edges,
+                inconsistent_edges: report.inconsistent_edges,
+            });
+        }
+        let complex = self.complex_for(pattern)?;
+        let mut cut = Cut::new(&complex, mesh, &topo, placement, options)?;
+        cut.run()?;
+        let (set, stats) = cut.finish()?;
+        self.stats = stats;
+        Ok(set)
     }
 }

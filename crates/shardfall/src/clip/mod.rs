@@ -8,8 +8,10 @@
 //! symbolic origin (mesh edge × plane, triangle × cell edge, cell vertex), which makes
 //! neighbouring fragments share them bit for bit.
 
+mod assemble;
 mod caps;
 mod complex;
+mod cut;
 mod cutter;
 mod triangulate;
 

@@ -1,0 +1,314 @@
+//! Cap triangulation: a fan for strictly convex caps, spade's constrained Delaunay
+//! triangulation otherwise, and an ear-clipping fallback that adds no vertex.
+//!
+//! Whatever path is taken, the triangles use exactly the loop vertices and every loop edge
+//! once in its own direction, so the fragment stays closed even when rounding to 2D made
+//! the geometry ambiguous (the fallback is then only geometrically imperfect).
+
+use glam::DVec2;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+/// Triangulates the region bounded by `loops` (counter-clockwise outer loops, clockwise
+/// holes; indices into `pts`). Returns true when the fallback was needed.
+pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
+    if loops.len() == 1 && strictly_convex(pts, &loops[0]) {
+        let l = &loops[0];
+        for k in 1..l.len() - 1 {
+            out.push([l[0], l[k], l[k + 1]]);
+        }
+        return false;
+    }
+    if let Some(tris) = cdt(pts, loops) {
+        out.extend(tris);
+        return false;
+    }
+    fallback(pts, loops, out);
+    true
+}
+
+fn orient(a: DVec2, b: DVec2, c: DVec2) -> f64 {
+    (b - a).perp_dot(c - a)
+}
+
+fn strictly_convex(pts: &[DVec2], l: &[u32]) -> bool {
+    let n = l.len();
+    if n < 3 {
+        return false;
+    }
+    let mut scale: f64 = 0.0;
+    for &i in l {
+        scale = scale.max(pts[i as usize].abs().max_element());
+    }
+    let eps = scale * scale * 1e-12;
+    (0..n).all(|k| {
+        let (a, b, c) = (pts[l[k] as usize], pts[l[(k + 1) % n] as usize], pts[l[(k + 2) % n] as usize]);
+        orient(a, b, c) > eps
+    }) && signed_area(pts, l) > 0.0
+}
+
+fn signed_area(pts: &[DVec2], l: &[u32]) -> f64 {
+    let n = l.len();
+    (0..n).map(|k| pts[l[k] as usize].perp_dot(pts[l[(k + 1) % n] as usize])).sum::<f64>() * 0.5
+}
+
+fn winding(pts: &[DVec2], loops: &[Vec<u32>], p: DVec2) -> i32 {
+    let mut w = 0;
+    for l in loops {
+        let n = l.len();
+        for k in 0..n {
+            let (a, b) = (pts[l[k] as usize], pts[l[(k + 1) % n] as usize]);
+            if a.y <= p.y {
+                if b.y > p.y && orient(a, b, p) > 0.0 {
+                    w += 1;
+                }
+            } else if b.y <= p.y && orient(a, b, p) < 0.0 {
+                w -= 1;
+            }
+        }
+    }
+    w
+}
+
+fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
+    let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> = ConstrainedDelaunayTriangulation::new();
+    let mut handles = Vec::with_capacity(pts.len());
+    for (i, p) in pts.iter().enumerate() {
+        if !p.is_finite() {
+            return None;
+        }
+        let h = t.insert(Point2::new(p.x, p.y)).ok()?;
+        if h.index() != i {
+            return None; // two loop vertices rounded to one point
+        }
+        handles.push(h);
+    }
+    for l in loops {
+        let n = l.len();
+        for k in 0..n {
+            let (a, b) = (handles[l[k] as usize], handles[l[(k + 1) % n] as usize]);
+            if a == b {
+                return None;
+            }
+            if t.get_edge_from_neighbors(a, b).map_or(false, |e| e.is_constraint_edge()) {
+                continue;
+            }
+            if !t.can_add_constraint(a, b) {
+                return None;
+            }
+            t.add_constraint(a, b);
+            // A constraint through another vertex would be split there: not allowed.
+            t.get_edge_from_neighbors(a, b)?;
+        }
+    }
+    let mut tris = Vec::new();
+    for face in t.inner_faces() {
+        let vs = face.vertices();
+        let ids = vs.map(|v| v.fix().index() as u32);
+        let c = (pts[ids[0] as usize] + pts[ids[1] as usize] + pts[ids[2] as usize]) / 3.0;
+        if winding(pts, loops, c) > 0 {
+            tris.push(ids);
+        }
+    }
+    let exact = exact_boundary(loops, &tris);
+    if exact {
+        Some(tris)
+    } else {
+        None
+    }
+}
+
+/// The directed boundary of `tris` equals the loops exactly.
+fn exact_boundary(loops: &[Vec<u32>], tris: &[[u32; 3]]) -> bool {
+    let mut count: std::collections::HashMap<(u32, u32), i32> = std::collections::HashMap::new();
+    for t in tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *count.entry((a, b)).or_default() += 1;
+            *count.entry((b, a)).or_default() -= 1;
+        }
+    }
+    for l in loops {
+        let n = l.len();
+        for k in 0..n {
+            let (a, b) = (l[k], l[(k + 1) % n]);
+            *count.entry((a, b)).or_default() -= 1;
+            *count.entry((b, a)).or_default() += 1;
+        }
+    }
+    count.values().all(|&c| c == 0)
+}
+
+/// Ear clipping with holes bridged into their outer loop; adds no vertex.
+fn fallback(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) {
+    let areas: Vec<f64> = loops.iter().map(|l| signed_area(pts, l)).collect();
+    let mut outers: Vec<(usize, Vec<u32>)> = Vec::new();
+    let mut holes: Vec<usize> = Vec::new();
+    for (i, &a) in areas.iter().enumerate() {
+        if a > 0.0 {
+            outers.push((i, loops[i].clone()));
+        } else {
+            holes.push(i);
+        }
+    }
+    let mut orphans = Vec::new();
+    let mut assigned: Vec<Vec<usize>> = vec![Vec::new(); outers.len()];
+    for &h in &holes {
+        let p = pts[loops[h][0] as usize];
+        let best = outers
+            .iter()
+            .enumerate()
+            .filter(|(_, (i, _))| winding(pts, &loops[*i..*i + 1], p) > 0)
+            .min_by(|a, b| areas[a.1 .0].total_cmp(&areas[b.1 .0]))
+            .map(|(k, _)| k);
+        match best {
+            Some(k) => assigned[k].push(h),
+            None => orphans.push(h),
+        }
+    }
+    for (k, (_, outer)) in outers.iter().enumerate() {
+        let mut poly = outer.clone();
+        let mut hs = assigned[k].clone();
+        hs.sort_by(|&a, &b| max_x(pts, &loops[b]).total_cmp(&max_x(pts, &loops[a])));
+        for h in hs {
+            poly = bridge(pts, &poly, &loops[h]);
+        }
+        ear_clip(pts, &poly, out);
+    }
+    for h in orphans {
+        ear_clip(pts, &loops[h], out);
+    }
+}
+
+fn max_x(pts: &[DVec2], l: &[u32]) -> f64 {
+    l.iter().map(|&i| pts[i as usize].x).fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let (o1, o2) = (orient(a, b, c), orient(a, b, d));
+    let (o3, o4) = (orient(c, d, a), orient(c, d, b));
+    o1 * o2 < 0.0 && o3 * o4 < 0.0
+}
+
+/// Joins a hole into a polygon by a doubled edge from the hole's rightmost vertex.
+fn bridge(pts: &[DVec2], poly: &[u32], hole: &[u32]) -> Vec<u32> {
+    let j = (0..hole.len()).max_by(|&a, &b| pts[hole[a] as usize].x.total_cmp(&pts[hole[b] as usize].x)).unwrap_or(0);
+    let hv = pts[hole[j] as usize];
+    let mut order: Vec<usize> = (0..poly.len()).collect();
+    order.sort_by(|&a, &b| {
+        (pts[poly[a] as usize] - hv).length_squared().total_cmp(&(pts[poly[b] as usize] - hv).length_squared())
+    });
+    let visible = |i: usize| {
+        let ov = pts[poly[i] as usize];
+        let n = poly.len();
+        let m = hole.len();
+        (0..n).all(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % n]);
+            a == poly[i] || b == poly[i] || !segments_cross(hv, ov, pts[a as usize], pts[b as usize])
+        }) && (0..m).all(|k| {
+            let (a, b) = (hole[k], hole[(k + 1) % m]);
+            a == hole[j] || b == hole[j] || !segments_cross(hv, ov, pts[a as usize], pts[b as usize])
+        })
+    };
+    let i = order.iter().copied().find(|&i| visible(i)).unwrap_or(order[0]);
+    let mut merged = Vec::with_capacity(poly.len() + hole.len() + 2);
+    merged.extend_from_slice(&poly[..=i]);
+    for k in 0..=hole.len() {
+        merged.push(hole[(j + k) % hole.len()]);
+    }
+    merged.extend_from_slice(&poly[i..]);
+    merged
+}
+
+/// Ear clipping that always terminates: when no clean ear exists (rounding, or a
+/// self-touching loop) it cuts the least bad corner, so the result stays combinatorially a
+/// disk with the loop as its boundary.
+fn ear_clip(pts: &[DVec2], poly: &[u32], out: &mut Vec<[u32; 3]>) {
+    let mut idx: Vec<u32> = poly.to_vec();
+    let sign = if signed_area(pts, poly) >= 0.0 { 1.0 } else { -1.0 };
+    while idx.len() > 3 {
+        let m = idx.len();
+        let mut chosen = None;
+        let mut best = (f64::NEG_INFINITY, 0usize);
+        for k in 0..m {
+            let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
+            let (pa, pb, pc) = (pts[a as usize], pts[b as usize], pts[c as usize]);
+            let o = orient(pa, pb, pc) * sign;
+            if o > best.0 {
+                best = (o, k);
+            }
+            if o <= 0.0 {
+                continue;
+            }
+            let blocked = idx.iter().any(|&q| {
+                if q == a || q == b || q == c {
+                    return false;
+                }
+                let p = pts[q as usize];
+                if p == pa || p == pb || p == pc {
+                    return false;
+                }
+                orient(pa, pb, p) * sign > 0.0 && orient(pb, pc, p) * sign > 0.0 && orient(pc, pa, p) * sign > 0.0
+            });
+            if !blocked {
+                chosen = Some(k);
+                break;
+            }
+        }
+        let k = chosen.unwrap_or(best.1);
+        out.push([idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]]);
+        idx.remove(k);
+    }
+    if idx.len() == 3 {
+        out.push([idx[0], idx[1], idx[2]]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square_with_hole() -> (Vec<DVec2>, Vec<Vec<u32>>) {
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(4.0, 0.0),
+            DVec2::new(4.0, 4.0),
+            DVec2::new(0.0, 4.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(1.0, 3.0),
+            DVec2::new(3.0, 3.0),
+            DVec2::new(3.0, 1.0),
+        ];
+        (pts, vec![vec![0, 1, 2, 3], vec![4, 5, 6, 7]])
+    }
+
+    fn area(pts: &[DVec2], tris: &[[u32; 3]]) -> f64 {
+        tris.iter().map(|t| orient(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]) * 0.5).sum()
+    }
+
+    #[test]
+    fn cdt_handles_holes() {
+        let (pts, loops) = square_with_hole();
+        let mut out = Vec::new();
+        let fell = triangulate(&pts, &loops, &mut out);
+        assert!(!fell);
+        assert!((area(&pts, &out) - 12.0).abs() < 1e-12);
+        assert!(exact_boundary(&loops, &out));
+    }
+
+    #[test]
+    fn fallback_keeps_the_boundary() {
+        let (pts, loops) = square_with_hole();
+        let mut out = Vec::new();
+        fallback(&pts, &loops, &mut out);
+        assert!(exact_boundary(&loops, &out));
+        assert!((area(&pts, &out) - 12.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn convex_fan() {
+        let pts = vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0), DVec2::new(0.0, 1.0)];
+        let mut out = Vec::new();
+        triangulate(&pts, &[vec![0, 1, 2, 3]], &mut out);
+        assert_eq!(out.len(), 2);
+    }
+}

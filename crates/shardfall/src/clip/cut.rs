@@ -1,0 +1,620 @@
+//! One fracture: classify vertices by cell, copy whole triangles, clip the crossing ones.
+//!
+//! A clipped triangle is a convex polygon whose vertices are symbolic: a corner, a mesh
+//! edge × plane, or the triangle × two planes (a point on a cell edge). Signs of these
+//! points against further planes come from [`crate::math::exact`]; positions are computed
+//! once per symbolic key in the [`Pool`] so every fragment that uses a point gets the same
+//! bits.
+
+use super::complex::{Complex, BOX_UNITS, GRID};
+use super::FractureError;
+use super::FractureOptions;
+use crate::math::exact::{
+    sign_det_pq1, sign_edge_point, sign_tri_point, sign_vertex, tri_point_barycentric, Coord, IPlane,
+};
+use crate::mesh::{Mesh, Topology};
+use crate::placement::Placement;
+use glam::DVec3;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A small, fixed (so deterministic) hasher for integer keys.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u8(&mut self, i: u8) {
+        self.write_u64(u64::from(i));
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(u64::from(i));
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7cc1_b727_220a_95);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+}
+
+pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
+/// The symbolic origin of a vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum Key {
+    /// A welded mesh vertex.
+    Vertex(u32),
+    /// Welded mesh edge `(a < b)` × plane.
+    Edge(u32, u32, u32),
+    /// Triangle × complex edge.
+    Tri(u32, u32),
+    /// A complex vertex.
+    Corner(u32),
+}
+
+/// Canonical vertices and their world positions.
+#[derive(Default)]
+pub(crate) struct Pool {
+    map: FxMap<Key, u32>,
+    pub pos: Vec<DVec3>,
+}
+
+impl Pool {
+    pub fn get(&self, key: Key) -> Option<u32> {
+        self.map.get(&key).copied()
+    }
+    pub fn insert(&mut self, key: Key, pos: DVec3) -> u32 {
+        let id = self.pos.len() as u32;
+        self.map.insert(key, id);
+        self.pos.push(pos);
+        id
+    }
+}
+
+/// Where a surface vertex takes its normal and UV from (indices into the input mesh).
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Attr {
+    Orig(u32),
+    Lerp(u32, u32, f64),
+    Bary([u32; 3], [f64; 3]),
+}
+
+/// A triangle of the original surface inside one cell.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SurfTri {
+    pub cell: u32,
+    pub comp: u32,
+    pub source: u32,
+    pub v: [u32; 3],
+    pub attr: [Attr; 3],
+}
+
+/// A cut segment on a face, in the front cell's polygon direction.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Seg {
+    pub from: u32,
+    pub to: u32,
+    pub comp: u32,
+}
+
+/// A mesh crossing of a complex edge.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Crossing {
+    pub pool: u32,
+    /// Change of winding number when walking the edge from `a` to `b` through this point.
+    pub delta: i8,
+    pub comp: u32,
+}
+
+/// A vertex of a clipped polygon.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PV {
+    Corner(u8),
+    Edge { k: u8, plane: u32 },
+    Tri { p: u32, q: u32 },
+}
+
+/// What a polygon edge lies on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Sup {
+    Edge(u8),
+    Plane(u32),
+}
+
+pub(crate) struct Cut<'a> {
+    pub cx: &'a Complex,
+    pub mesh: &'a Mesh,
+    pub topo: &'a Topology,
+    pub placement: &'a Placement,
+    pub options: &'a FractureOptions,
+    pub grid: Vec<Coord>,
+    pub vertex_cell: Vec<u32>,
+    pub comp_of_tri: Vec<u32>,
+    pub comps: usize,
+    pub pool: Pool,
+    pub surf: Vec<SurfTri>,
+    pub segs: FxMap<u32, Vec<Seg>>,
+    pub crossings: FxMap<u32, Vec<Crossing>>,
+    pub clipped: usize,
+    pub whole: usize,
+    pub degenerate: usize,
+}
+
+/// Per-triangle scratch: plane values at the three corners.
+struct TriCtx {
+    t: u32,
+    w: [u32; 3],
+    x: [Coord; 3],
+    vals: Vec<(u32, [i128; 3])>,
+}
+
+impl TriCtx {
+    fn vals(&mut self, cx: &Complex, plane: u32) -> [i128; 3] {
+        if let Some((_, v)) = self.vals.iter().find(|(p, _)| *p == plane) {
+            return *v;
+        }
+        let pl = &cx.planes[plane as usize];
+        let v = [pl.eval(&self.x[0]), pl.eval(&self.x[1]), pl.eval(&self.x[2])];
+        self.vals.push((plane, v));
+        v
+    }
+}
+
+impl<'a> Cut<'a> {
+    pub fn new(
+        cx: &'a Complex,
+        mesh: &'a Mesh,
+        topo: &'a Topology,
+        placement: &'a Placement,
+        options: &'a FractureOptions,
+    ) -> Result<Self, FractureError> {
+        let limit = BOX_UNITS * 0.999;
+        let mut grid = Vec::with_capacity(topo.welded_positions.len());
+        let mut extent: f64 = 0.0;
+        for p in &topo.welded_positions {
+            let q = placement.to_pattern(*p);
+            extent = extent.max(q.abs().max_element());
+            grid.push([(q.x * GRID).round() as i64, (q.y * GRID).round() as i64, (q.z * GRID).round() as i64]);
+        }
+        if !(extent < limit) {
+            return Err(FractureError::ExtentTooLarge { extent, limit });
+        }
+        let (comps, comp_of_tri) = topo.components();
+        Ok(Cut {
+            cx,
+            mesh,
+            topo,
+            placement,
+            options,
+            grid,
+            vertex_cell: Vec::new(),
+            comp_of_tri,
+            comps,
+            pool: Pool::default(),
+            surf: Vec::new(),
+            segs: FxMap::default(),
+            crossings: FxMap::default(),
+            clipped: 0,
+            whole: 0,
+            degenerate: 0,
+        })
+    }
+
+    /// Classifies every welded vertex, then copies or clips every triangle.
+    pub fn run(&mut self) -> Result<(), FractureError> {
+        self.locate_all()?;
+        for t in 0..self.topo.triangles.len() {
+            self.triangle(t as u32)?;
+        }
+        Ok(())
+    }
+
+    fn locate_all(&mut self) -> Result<(), FractureError> {
+        let mut cells = Vec::with_capacity(self.grid.len());
+        let mut current = 0u32;
+        for x in &self.grid {
+            current = self.locate(x, current)?;
+            cells.push(current);
+        }
+        self.vertex_cell = cells;
+        Ok(())
+    }
+
+    /// The cell containing grid point `x` (perturbed), walking from `start`.
+    fn locate(&self, x: &Coord, start: u32) -> Result<u32, FractureError> {
+        let cx = self.cx;
+        let mut c = start;
+        let limit = 4 * cx.cells.len() + 16;
+        'walk: for _ in 0..limit {
+            for cp in &cx.cells[c as usize].planes {
+                let pl = &cx.planes[cp.plane as usize];
+                let mut s = sign_vertex(pl.eval(x), pl);
+                if cp.flip {
+                    s = -s;
+                }
+                if s > 0 {
+                    c = if cp.neighbor >= 0 {
+                        cp.neighbor as u32
+                    } else {
+                        match cx.plane_cells[cp.plane as usize].iter().find(|&&(d, fl)| fl != cp.flip && d != c) {
+                            Some(&(d, _)) => d,
+                            None => break 'walk,
+                        }
+                    };
+                    continue 'walk;
+                }
+            }
+            return Ok(c);
+        }
+        // A pattern whose walk does not converge: search every cell.
+        for (i, cell) in cx.cells.iter().enumerate() {
+            let inside = cell.planes.iter().all(|cp| {
+                let pl = &cx.planes[cp.plane as usize];
+                let s = sign_vertex(pl.eval(x), pl);
+                (if cp.flip { -s } else { s }) < 0
+            });
+            if inside {
+                return Ok(i as u32);
+            }
+        }
+        Err(FractureError::Internal("a point lies in no cell: the pattern does not tile space".into()))
+    }
+
+    fn triangle(&mut self, t: u32) -> Result<(), FractureError> {
+        let w = self.topo.triangles[t as usize];
+        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+            self.degenerate += 1;
+            return Ok(());
+        }
+        let comp = self.comp_of_tri[t as usize];
+        let orig = self.mesh.indices[t as usize];
+        let cells = w.map(|v| self.vertex_cell[v as usize]);
+        if cells[0] == cells[1] && cells[1] == cells[2] {
+            // Convex cells: a triangle with all corners in one cell lies inside it.
+            let v = [
+                self.corner(w[0]),
+                self.corner(w[1]),
+                self.corner(w[2]),
+            ];
+            self.surf.push(SurfTri {
+                cell: cells[0],
+                comp,
+                source: t,
+                v,
+                attr: [Attr::Orig(orig[0]), Attr::Orig(orig[1]), Attr::Orig(orig[2])],
+            });
+            self.whole += 1;
+            return Ok(());
+        }
+        self.clipped += 1;
+        let mut ctx = TriCtx { t, w, x: w.map(|v| self.grid[v as usize]), vals: Vec::with_capacity(16) };
+        let mut queue: Vec<u32> = Vec::with_capacity(8);
+        let mut visited: Vec<u32> = Vec::with_capacity(8);
+        for c in cells {
+            if !queue.contains(&c) {
+                queue.push(c);
+                visited.push(c);
+            }
+        }
+        while let Some(c) = queue.pop() {
+            let Some((pv, sup)) = self.clip_in_cell(&mut ctx, c)? else { continue };
+            for s in &sup {
+                if let Sup::Plane(p) = *s {
+                    let flip = self.cx.cells[c as usize]
+                        .planes
+                        .iter()
+                        .find(|cp| cp.plane == p)
+                        .map(|cp| cp.flip);
+                    for &(d, fl) in &self.cx.plane_cells[p as usize] {
+                        if Some(fl) != flip && !visited.contains(&d) {
+                            visited.push(d);
+                            queue.push(d);
+                        }
+                    }
+                }
+            }
+            self.emit(&mut ctx, c, comp, orig, &pv, &sup)?;
+        }
+        Ok(())
+    }
+
+    fn corner(&mut self, w: u32) -> u32 {
+        match self.pool.get(Key::Vertex(w)) {
+            Some(id) => id,
+            None => self.pool.insert(Key::Vertex(w), self.topo.welded_positions[w as usize]),
+        }
+    }
+
+    /// Sign of plane `s` (global orientation) at a polygon vertex.
+    fn sign(&self, ctx: &mut TriCtx, v: PV, s: u32) -> Result<i8, FractureError> {
+        let cx = self.cx;
+        let sv = ctx.vals(cx, s);
+        let ps = &cx.planes[s as usize];
+        Ok(match v {
+            PV::Corner(i) => sign_vertex(sv[i as usize], ps),
+            PV::Edge { k, plane } => {
+                let pv = ctx.vals(cx, plane);
+                let (i, j) = (k as usize, (k as usize + 1) % 3);
+                sign_edge_point(pv[i], pv[j], sv[i], sv[j], &cx.planes[plane as usize].n, &ps.n)
+            }
+            PV::Tri { p, q } => {
+                let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
+                let den = sign_det_pq1(&pv, &qv);
+                if den == 0 {
+                    return Ok(1);
+                }
+                sign_tri_point(&pv, &qv, &sv, &cx.planes[p as usize].n, &cx.planes[q as usize].n, &ps.n, den)
+                    .map_err(|_| {
+                        FractureError::DegeneratePattern(
+                            "three planes of one cell share a line (co-circular sites)".into(),
+                        )
+                    })?
+            }
+        })
+    }
+
+    /// The triangle clipped by cell `c` (Sutherland–Hodgman with exact signs).
+    #[allow(clippy::type_complexity)]
+    fn clip_in_cell(&self, ctx: &mut TriCtx, c: u32) -> Result<Option<(Vec<PV>, Vec<Sup>)>, FractureError> {
+        let mut pv = vec![PV::Corner(0), PV::Corner(1), PV::Corner(2)];
+        let mut sup = vec![Sup::Edge(0), Sup::Edge(1), Sup::Edge(2)];
+        let cell = &self.cx.cells[c as usize];
+        let mut inside: Vec<bool> = Vec::with_capacity(8);
+        for cp in &cell.planes {
+            inside.clear();
+            let (mut any_in, mut any_out) = (false, false);
+            for &v in &pv {
+                let mut s = self.sign(ctx, v, cp.plane)?;
+                if cp.flip {
+                    s = -s;
+                }
+                inside.push(s < 0);
+                any_in |= s < 0;
+                any_out |= s > 0;
+            }
+            if !any_in {
+                return Ok(None);
+            }
+            if !any_out {
+                continue;
+            }
+            let n = pv.len();
+            let mut npv = Vec::with_capacity(n + 1);
+            let mut nsup = Vec::with_capacity(n + 1);
+            for i in 0..n {
+                let j = (i + 1) % n;
+                let x = || match sup[i] {
+                    Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
+                    Sup::Plane(p) => PV::Tri { p: p.min(cp.plane), q: p.max(cp.plane) },
+                };
+                if inside[i] {
+                    npv.push(pv[i]);
+                    nsup.push(sup[i]);
+                    if !inside[j] {
+                        npv.push(x());
+                        nsup.push(Sup::Plane(cp.plane));
+                    }
+                } else if inside[j] {
+                    npv.push(x());
+                    nsup.push(sup[i]);
+                }
+            }
+            pv = npv;
+            sup = nsup;
+        }
+        if pv.len() < 3 {
+            return Ok(None);
+        }
+        // Split edges on faces that neighbouring cells divide (wood columns).
+        for (k, pf) in cell.plane_faces.iter().enumerate() {
+            if pf.splits.is_empty() {
+                continue;
+            }
+            let plane = cell.planes[k].plane;
+            for &r in &pf.splits {
+                let mut i = 0;
+                while i < pv.len() {
+                    if sup[i] == Sup::Plane(plane) {
+                        let j = (i + 1) % pv.len();
+                        let (a, b) = (pv[i], pv[j]);
+                        if !on_plane(a, r) && !on_plane(b, r) {
+                            let (sa, sb) = (self.sign(ctx, a, r)?, self.sign(ctx, b, r)?);
+                            if sa != sb {
+                                pv.insert(i + 1, PV::Tri { p: plane.min(r), q: plane.max(r) });
+                                sup.insert(i + 1, Sup::Plane(plane));
+                                i += 1;
+                            }
+                        }
+                    }
+                    i += 1;
+                }
+            }
+        }
+        Ok(Some((pv, sup)))
+    }
+
+    /// Turns a clipped polygon into pool vertices, surface triangles and cut segments.
+    fn emit(
+        &mut self,
+        ctx: &mut TriCtx,
+        c: u32,
+        comp: u32,
+        orig: [u32; 3],
+        pv: &[PV],
+        sup: &[Sup],
+    ) -> Result<(), FractureError> {
+        let mut ids = Vec::with_capacity(pv.len());
+        let mut attrs = Vec::with_capacity(pv.len());
+        for &v in pv {
+            let (id, attr) = self.vertex(ctx, v, orig, comp)?;
+            ids.push(id);
+            attrs.push(attr);
+        }
+        // Fan-free triangulation of the convex polygon (it may hold collinear split points).
+        let tri_normal = {
+            let [a, b, cc] = ctx.w.map(|v| self.topo.welded_positions[v as usize]);
+            (b - a).cross(cc - a)
+        };
+        for [i, j, k] in convex_ears(&ids.iter().map(|&i| self.pool.pos[i as usize]).collect::<Vec<_>>(), tri_normal) {
+            self.surf.push(SurfTri {
+                cell: c,
+                comp,
+                source: ctx.t,
+                v: [ids[i], ids[j], ids[k]],
+                attr: [attrs[i], attrs[j], attrs[k]],
+            });
+        }
+        // Cut segments, recorded by the face's front cell.
+        let cell = &self.cx.cells[c as usize];
+        for i in 0..pv.len() {
+            let Sup::Plane(p) = sup[i] else { continue };
+            let Some(k) = cell.planes.iter().position(|cp| cp.plane == p) else { continue };
+            let pf = &cell.plane_faces[k];
+            let face = if pf.faces.len() == 1 {
+                pf.faces[0].0
+            } else {
+                let j = (i + 1) % pv.len();
+                let mut signs = Vec::with_capacity(pf.splits.len());
+                for &r in &pf.splits {
+                    let v = if on_plane(pv[i], r) { pv[j] } else { pv[i] };
+                    signs.push(self.sign(ctx, v, r)?);
+                }
+                match pf.faces.iter().find(|(_, s)| *s == signs) {
+                    Some((f, _)) => *f,
+                    None => {
+                        return Err(FractureError::Internal("a cut segment lies on no face".into()));
+                    }
+                }
+            };
+            if self.cx.faces[face as usize].front == c {
+                let j = (i + 1) % pv.len();
+                self.segs.entry(face).or_default().push(Seg { from: ids[i], to: ids[j], comp });
+            }
+        }
+        Ok(())
+    }
+
+    /// The pool vertex of a polygon vertex, created (with its crossing record) on first use.
+    fn vertex(&mut self, ctx: &mut TriCtx, v: PV, orig: [u32; 3], comp: u32) -> Result<(u32, Attr), FractureError> {
+        let cx = self.cx;
+        match v {
+            PV::Corner(i) => Ok((self.corner(ctx.w[i as usize]), Attr::Orig(orig[i as usize]))),
+            PV::Edge { k, plane } => {
+                let (i, j) = (k as usize, (k as usize + 1) % 3);
+                let pv = ctx.vals(cx, plane);
+                let t_local = pv[i] as f64 / (pv[i] as f64 - pv[j] as f64);
+                let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0));
+                let (a, b) = (ctx.w[i], ctx.w[j]);
+                let key = Key::Edge(a.min(b), a.max(b), plane);
+                if let Some(id) = self.pool.get(key) {
+                    return Ok((id, attr));
+                }
+                let (lo, hi, plo, phi) = if a < b { (a, b, pv[i], pv[j]) } else { (b, a, pv[j], pv[i]) };
+                let t = (plo as f64 / (plo as f64 - phi as f64)).clamp(0.0, 1.0);
+                let (pa, pb) = (self.topo.welded_positions[lo as usize], self.topo.welded_positions[hi as usize]);
+                Ok((self.pool.insert(key, pa + (pb - pa) * t), attr))
+            }
+            PV::Tri { p, q } => {
+                let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
+                let edge = self.find_edge(ctx, p, q)?;
+                let bary = tri_point_barycentric(&pv, &qv);
+                let attr = Attr::Bary(orig, bary);
+                let key = Key::Tri(ctx.t, edge);
+                if let Some(id) = self.pool.get(key) {
+                    return Ok((id, attr));
+                }
+                let [a, b, c] = ctx.w.map(|v| self.topo.welded_positions[v as usize]);
+                let pos = a * bary[0] + b * bary[1] + c * bary[2];
+                let id = self.pool.insert(key, pos);
+                // Which way the surface crosses the edge a→b: n_t·(n_P × n_Q) has the sign of
+                // det(P, Q, 1); the edge runs along ±(n_P × n_Q).
+                let den = sign_det_pq1(&pv, &qv);
+                let e = &cx.edges[edge as usize];
+                let (va, vb) = (cx.vertices[e.a as usize].pos, cx.vertices[e.b as usize].pos);
+                let line = cross_f(&cx.planes[p as usize], &cx.planes[q as usize]);
+                let along = (0..3).map(|k| line[k] * (vb[k] - va[k])).sum::<f64>();
+                let s_line: i8 = if along > 0.0 { 1 } else { -1 };
+                let delta = -(s_line * den);
+                self.crossings.entry(edge).or_default().push(Crossing { pool: id, delta, comp });
+                Ok((id, attr))
+            }
+        }
+    }
+
+    /// The complex edge on line `p ∩ q` that holds this triangle's crossing point.
+    fn find_edge(&self, ctx: &mut TriCtx, p: u32, q: u32) -> Result<u32, FractureError> {
+        let cands = self
+            .cx
+            .lines
+            .get(&(p, q))
+            .ok_or_else(|| FractureError::Internal("a cell-edge point on no complex edge".into()))?;
+        if cands.len() == 1 {
+            return Ok(cands[0]);
+        }
+        let v = PV::Tri { p, q };
+        for &e in cands {
+            let edge = &self.cx.edges[e as usize];
+            if self.sign(ctx, v, edge.cap_a.0)? == edge.cap_a.1 && self.sign(ctx, v, edge.cap_b.0)? == edge.cap_b.1 {
+                return Ok(e);
+            }
+        }
+        Err(FractureError::Internal("a cell-edge point outside every edge of its line".into()))
+    }
+
+    /// The world position of a complex vertex, through the pool.
+    pub fn corner_vertex(&mut self, v: u32) -> u32 {
+        if let Some(id) = self.pool.get(Key::Corner(v)) {
+            return id;
+        }
+        let g = self.cx.vertices[v as usize].pos;
+        let p = DVec3::new(g[0] / GRID, g[1] / GRID, g[2] / GRID);
+        let w = self.placement.to_world(p);
+        self.pool.insert(Key::Corner(v), w)
+    }
+}
+
+fn on_plane(v: PV, r: u32) -> bool {
+    matches!(v, PV::Tri { p, q } if p == r || q == r)
+}
+
+fn cross_f(a: &IPlane, b: &IPlane) -> [f64; 3] {
+    let (x, y) = (a.normal_f64(), b.normal_f64());
+    [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]]
+}
+
+/// Triangulates a convex polygon by cutting ears at strictly convex corners, so collinear
+/// points on its edges never make zero-area triangles.
+pub(crate) fn convex_ears(points: &[DVec3], normal: DVec3) -> Vec<[usize; 3]> {
+    let n = points.len();
+    if n == 3 {
+        return vec![[0, 1, 2]];
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut out = Vec::with_capacity(n - 2);
+    while idx.len() > 3 {
+        let m = idx.len();
+        let mut best = None;
+        let mut best_area = 0.0;
+        for k in 0..m {
+            let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
+            let area = (points[b] - points[a]).cross(points[c] - points[a]).dot(normal);
+            if area > best_area {
+                best_area = area;
+                best = Some(k);
+            }
+        }
+        let k = best.unwrap_or(0);
+        out.push([idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]]);
+        idx.remove(k);
+    }
+    out.push([idx[0], idx[1], idx[2]]);
+    out
+}
