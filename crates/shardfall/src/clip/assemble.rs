@@ -16,12 +16,6 @@ enum Src {
     Cap(u32, u32, bool),
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
-enum VKey {
-    Surf(u32, u8, u32, u32),
-    Cap(u32, u32),
-}
-
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
     while parent[x as usize] != x {
         parent[x as usize] = parent[parent[x as usize] as usize];
@@ -33,7 +27,9 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 impl Cut<'_> {
     /// Builds the caps, then the fragments and their bonds.
     pub(crate) fn finish(mut self) -> Result<(FragmentSet, FractureStats), FractureError> {
+        let tc = std::time::Instant::now();
         let caps = self.build_caps()?;
+        let tc1 = std::time::Instant::now();
         let Caps { caps, full_cells, fallbacks, failures } = caps;
         let mut groups: BTreeMap<(u32, u32), Vec<(Src, [u32; 3])>> = BTreeMap::new();
         for (i, t) in self.surf.iter().enumerate() {
@@ -58,35 +54,52 @@ impl Cut<'_> {
         // (cap, triangle, reversed) → fragment, for the bonds.
         let mut cap_owner: FxMap<(u32, u32, bool), u32> = FxMap::default();
         let mut cells_touched = std::collections::BTreeSet::new();
+        let np = self.pool.pos.len();
+        let mut scratch = Scratch {
+            parent: vec![0; np],
+            stamp: vec![0; np],
+            out_idx: vec![0; np],
+            out_stamp: vec![0; np],
+            out_variant: vec![0; np],
+            serial: 0,
+        };
         for ((cell, _comp), tris) in &groups {
-            let n = tris.len() as u32;
-            let mut parent: Vec<u32> = (0..n).collect();
-            let mut edge_owner: FxMap<(u32, u32), u32> = FxMap::default();
-            for (i, (_, v)) in tris.iter().enumerate() {
-                for k in 0..3 {
-                    let (a, b) = (v[k], v[(k + 1) % 3]);
-                    let key = (a.min(b), a.max(b));
-                    match edge_owner.get(&key) {
-                        Some(&j) => {
-                            let (ra, rb) = (find(&mut parent, i as u32), find(&mut parent, j));
-                            if ra != rb {
-                                parent[ra.max(rb) as usize] = ra.min(rb);
-                            }
-                        }
-                        None => {
-                            edge_owner.insert(key, i as u32);
-                        }
+            // Pieces: triangles connected through shared vertices (union–find on pool ids).
+            scratch.serial += 1;
+            let g = scratch.serial;
+            for (_, v) in tris {
+                for &x in v {
+                    if scratch.stamp[x as usize] != g {
+                        scratch.stamp[x as usize] = g;
+                        scratch.parent[x as usize] = x;
+                    }
+                }
+                let r0 = find(&mut scratch.parent, v[0]);
+                for &x in &v[1..] {
+                    let r = find(&mut scratch.parent, x);
+                    if r != r0 {
+                        let (lo, hi) = (r.min(r0), r.max(r0));
+                        scratch.parent[hi as usize] = lo;
                     }
                 }
             }
-            let mut pieces: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
-            for i in 0..n {
-                let r = find(&mut parent, i);
-                pieces.entry(r).or_default().push(i as usize);
+            let mut roots: Vec<u32> = Vec::new();
+            let mut members: Vec<Vec<usize>> = Vec::new();
+            for (i, (_, v)) in tris.iter().enumerate() {
+                let r = find(&mut scratch.parent, v[0]);
+                let k = match roots.iter().position(|&x| x == r) {
+                    Some(k) => k,
+                    None => {
+                        roots.push(r);
+                        members.push(Vec::new());
+                        roots.len() - 1
+                    }
+                };
+                members[k].push(i);
             }
-            for members in pieces.values() {
+            for members in &members {
                 let index = fragments.len() as u32;
-                let mesh = self.piece_mesh(tris, members, &caps);
+                let mesh = self.piece_mesh(tris, members, &caps, &mut scratch);
                 for &m in members {
                     if let Src::Cap(c, t, rev) = tris[m].0 {
                         cap_owner.insert((c, t, rev), index);
@@ -98,6 +111,9 @@ impl Cut<'_> {
                 cells_touched.insert(*cell);
                 fragments.push(Fragment { cell: *cell, mesh, mass, bounds, uncut });
             }
+        }
+        if std::env::var_os("SHARDFALL_PROFILE").is_some() {
+            eprintln!("  caps {:.2} pieces {:.2}", (tc1 - tc).as_secs_f64() * 1e3, tc1.elapsed().as_secs_f64() * 1e3);
         }
         let mut bond_area: BTreeMap<(u32, u32), f64> = BTreeMap::new();
         for (ci, cap) in caps.iter().enumerate() {
@@ -129,46 +145,85 @@ impl Cut<'_> {
         Ok((FragmentSet { fragments, bonds }, stats))
     }
 
-    fn piece_mesh(&self, tris: &[(Src, [u32; 3])], members: &[usize], caps: &[super::caps::Cap]) -> Mesh {
+    fn piece_mesh(
+        &self,
+        tris: &[(Src, [u32; 3])],
+        members: &[usize],
+        caps: &[super::caps::Cap],
+        sc: &mut Scratch,
+    ) -> Mesh {
         let src = self.mesh;
         let has_normals = src.normals.is_some();
         let mut out = Mesh { materials: src.materials.clone(), ..Mesh::default() };
-        let mut normals: Vec<Vec3> = Vec::new();
-        let mut uvs: Vec<Vec2> = Vec::new();
-        let mut index: FxMap<VKey, u32> = FxMap::default();
+        out.indices.reserve(members.len());
+        out.surfaces.reserve(members.len());
+        let expect = members.len() / 2 + 8;
+        out.positions.reserve(expect);
+        let mut normals: Vec<Vec3> = Vec::with_capacity(if has_normals { expect } else { 0 });
+        let mut uvs: Vec<Vec2> = Vec::with_capacity(expect);
+        // A pool vertex rarely has two attribute variants in one piece (a UV seam on a cut
+        // edge); those go through the map.
+        let mut seams: FxMap<(u32, u64), u32> = FxMap::default();
+        sc.serial += 1;
+        let stamp = sc.serial;
         let uv_scale = self.options.uv_scale;
         for &m in members {
             let (s, v) = tris[m];
             let mut tri = [0u32; 3];
             for k in 0..3 {
                 let pool = v[k];
-                let pos = self.pool.pos[pool as usize];
-                let (key, normal, uv) = match s {
+                let (variant, attr) = match s {
                     Src::Surf(i) => {
                         let t = &self.surf[i as usize];
-                        // The k-th corner of the stored triangle is v[k] (surface triangles
-                        // are not reordered).
                         let attr = t.attr[k];
-                        let key = match attr {
-                            Attr::Orig(o) => VKey::Surf(pool, 0, o, 0),
-                            Attr::Lerp(a, b, _) => VKey::Surf(pool, 1, a.min(b), a.max(b)),
-                            Attr::Bary(..) => VKey::Surf(pool, 2, t.source, 0),
+                        let variant = match attr {
+                            Attr::Orig(o) => u64::from(o),
+                            Attr::Lerp(a, b, _) => (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b)),
+                            Attr::Bary(..) => (2u64 << 62) | u64::from(t.source),
                         };
-                        (key, interp_normal(src, attr), interp_uv(src, attr))
+                        (variant, Some(attr))
                     }
-                    Src::Cap(c, _, rev) => {
-                        let cap = &caps[c as usize];
-                        let n = if rev { -cap.normal } else { cap.normal };
-                        let uv = planar_uv(pos, n) / uv_scale;
-                        (VKey::Cap(pool, (c << 1) | u32::from(rev)), n.as_vec3(), uv.as_vec2())
+                    Src::Cap(c, _, rev) => ((3u64 << 62) | (u64::from(c) << 1) | u64::from(rev), None),
+                };
+                let p = pool as usize;
+                let existing = if sc.out_stamp[p] == stamp {
+                    if sc.out_variant[p] == variant {
+                        Some(sc.out_idx[p])
+                    } else {
+                        seams.get(&(pool, variant)).copied()
+                    }
+                } else {
+                    None
+                };
+                let id = match existing {
+                    Some(id) => id,
+                    None => {
+                        let pos = self.pool.pos[p];
+                        let (normal, uv) = match (s, attr) {
+                            (Src::Surf(_), Some(attr)) => (interp_normal(src, attr), interp_uv(src, attr)),
+                            (Src::Cap(c, _, rev), _) => {
+                                let cap = &caps[c as usize];
+                                let n = if rev { -cap.normal } else { cap.normal };
+                                (n.as_vec3(), (planar_uv(pos, n) / uv_scale).as_vec2())
+                            }
+                            _ => (Vec3::Y, Vec2::ZERO),
+                        };
+                        out.positions.push(pos);
+                        if has_normals {
+                            normals.push(normal);
+                        }
+                        uvs.push(uv);
+                        let id = (out.positions.len() - 1) as u32;
+                        if sc.out_stamp[p] == stamp {
+                            seams.insert((pool, variant), id);
+                        } else {
+                            sc.out_stamp[p] = stamp;
+                            sc.out_variant[p] = variant;
+                            sc.out_idx[p] = id;
+                        }
+                        id
                     }
                 };
-                let id = *index.entry(key).or_insert_with(|| {
-                    out.positions.push(pos);
-                    normals.push(normal);
-                    uvs.push(uv);
-                    (out.positions.len() - 1) as u32
-                });
                 tri[k] = id;
             }
             out.indices.push(tri);
@@ -183,6 +238,16 @@ impl Cut<'_> {
         out.uvs = Some(uvs);
         out
     }
+}
+
+/// Reusable arrays indexed by pool vertex, valid where their stamp matches.
+struct Scratch {
+    parent: Vec<u32>,
+    stamp: Vec<u32>,
+    out_idx: Vec<u32>,
+    out_stamp: Vec<u32>,
+    out_variant: Vec<u64>,
+    serial: u32,
 }
 
 fn interp_normal(mesh: &Mesh, attr: Attr) -> Vec3 {

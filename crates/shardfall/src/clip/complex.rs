@@ -96,6 +96,8 @@ pub(crate) struct CEdge {
 #[derive(Debug)]
 pub(crate) struct Complex {
     pub planes: Vec<IPlane>,
+    /// The planes as `f64` `(n, d)`, for filters.
+    pub planes_f64: Vec<[f64; 4]>,
     pub is_box: Vec<bool>,
     /// For each plane, the cells using it and their flip.
     pub plane_cells: Vec<Vec<(u32, bool)>>,
@@ -427,8 +429,10 @@ impl Complex {
             }
             polys.push(poly);
         }
+        let planes_f64 = planes.iter().map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, p.d as f64]).collect();
         let mut cx = Complex {
             planes: planes.clone(),
+            planes_f64,
             is_box,
             plane_cells,
             cells,

@@ -43,6 +43,18 @@ impl Hasher for FxHasher {
     fn write_usize(&mut self, i: usize) {
         self.write_u64(i as u64);
     }
+    fn write_isize(&mut self, i: isize) {
+        self.write_u64(i as u64);
+    }
+    fn write_i32(&mut self, i: i32) {
+        self.write_u64(i as u64);
+    }
+    fn write_i64(&mut self, i: i64) {
+        self.write_u64(i as u64);
+    }
+    fn write_u16(&mut self, i: u16) {
+        self.write_u64(u64::from(i));
+    }
 }
 
 pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
@@ -64,16 +76,29 @@ pub(crate) enum Key {
 #[derive(Default)]
 pub(crate) struct Pool {
     map: FxMap<Key, u32>,
+    /// Welded mesh vertices are looked up directly.
+    vertex: Vec<u32>,
     pub pos: Vec<DVec3>,
 }
 
 impl Pool {
+    pub fn with_vertices(n: usize) -> Self {
+        Pool { map: FxMap::default(), vertex: vec![u32::MAX; n], pos: Vec::with_capacity(n + n / 4) }
+    }
     pub fn get(&self, key: Key) -> Option<u32> {
-        self.map.get(&key).copied()
+        match key {
+            Key::Vertex(w) => Some(self.vertex[w as usize]).filter(|&v| v != u32::MAX),
+            _ => self.map.get(&key).copied(),
+        }
     }
     pub fn insert(&mut self, key: Key, pos: DVec3) -> u32 {
         let id = self.pos.len() as u32;
-        self.map.insert(key, id);
+        match key {
+            Key::Vertex(w) => self.vertex[w as usize] = id,
+            _ => {
+                self.map.insert(key, id);
+            }
+        }
         self.pos.push(pos);
         id
     }
@@ -146,6 +171,22 @@ pub(crate) struct Cut<'a> {
     pub clipped: usize,
     pub whole: usize,
     pub degenerate: usize,
+    scratch: ClipScratch,
+}
+
+/// Buffers reused across triangles.
+#[derive(Default)]
+struct ClipScratch {
+    pv: Vec<PV>,
+    sup: Vec<Sup>,
+    npv: Vec<PV>,
+    nsup: Vec<Sup>,
+    inside: Vec<bool>,
+    ids: Vec<u32>,
+    attrs: Vec<Attr>,
+    points: Vec<DVec3>,
+    queue: Vec<u32>,
+    visited: Vec<u32>,
 }
 
 /// Per-triangle scratch: plane values at the three corners.
@@ -198,13 +239,14 @@ impl<'a> Cut<'a> {
             vertex_cell: Vec::new(),
             comp_of_tri,
             comps,
-            pool: Pool::default(),
-            surf: Vec::new(),
+            pool: Pool::with_vertices(topo.welded_positions.len()),
+            surf: Vec::with_capacity(topo.triangles.len() + topo.triangles.len() / 4),
             segs: FxMap::default(),
             crossings: FxMap::default(),
             clipped: 0,
             whole: 0,
             degenerate: 0,
+            scratch: ClipScratch::default(),
         })
     }
 
@@ -218,11 +260,26 @@ impl<'a> Cut<'a> {
     }
 
     fn locate_all(&mut self) -> Result<(), FractureError> {
-        let mut cells = Vec::with_capacity(self.grid.len());
+        // Walk in triangle order, each corner starting from a located neighbour's cell, so
+        // walks are a step or two long.
+        let mut cells = vec![u32::MAX; self.grid.len()];
         let mut current = 0u32;
-        for x in &self.grid {
-            current = self.locate(x, current)?;
-            cells.push(current);
+        for tri in &self.topo.triangles {
+            if let Some(&c) = tri.iter().map(|&v| &cells[v as usize]).find(|&&c| c != u32::MAX) {
+                current = c;
+            }
+            for &v in tri {
+                if cells[v as usize] == u32::MAX {
+                    current = self.locate(&self.grid[v as usize], current)?;
+                    cells[v as usize] = current;
+                }
+            }
+        }
+        for (v, c) in cells.iter_mut().enumerate() {
+            if *c == u32::MAX {
+                current = self.locate(&self.grid[v], current)?;
+                *c = current;
+            }
         }
         self.vertex_cell = cells;
         Ok(())
@@ -236,7 +293,7 @@ impl<'a> Cut<'a> {
         'walk: for _ in 0..limit {
             for cp in &cx.cells[c as usize].planes {
                 let pl = &cx.planes[cp.plane as usize];
-                let mut s = sign_vertex(pl.eval(x), pl);
+                let mut s = sign_vertex_fast(pl, &cx.planes_f64[cp.plane as usize], x);
                 if cp.flip {
                     s = -s;
                 }
@@ -296,8 +353,10 @@ impl<'a> Cut<'a> {
         }
         self.clipped += 1;
         let mut ctx = TriCtx { t, w, x: w.map(|v| self.grid[v as usize]), vals: Vec::with_capacity(16) };
-        let mut queue: Vec<u32> = Vec::with_capacity(8);
-        let mut visited: Vec<u32> = Vec::with_capacity(8);
+        let mut sc = std::mem::take(&mut self.scratch);
+        let (mut queue, mut visited) = (std::mem::take(&mut sc.queue), std::mem::take(&mut sc.visited));
+        queue.clear();
+        visited.clear();
         for c in cells {
             if !queue.contains(&c) {
                 queue.push(c);
@@ -305,7 +364,10 @@ impl<'a> Cut<'a> {
             }
         }
         while let Some(c) = queue.pop() {
-            let Some((pv, sup)) = self.clip_in_cell(&mut ctx, c)? else { continue };
+            if !self.clip_in_cell(&mut ctx, c, &mut sc)? {
+                continue;
+            }
+            let (pv, sup) = (std::mem::take(&mut sc.pv), std::mem::take(&mut sc.sup));
             for s in &sup {
                 if let Sup::Plane(p) = *s {
                     let flip = self.cx.cells[c as usize]
@@ -321,8 +383,13 @@ impl<'a> Cut<'a> {
                     }
                 }
             }
-            self.emit(&mut ctx, c, comp, orig, &pv, &sup)?;
+            self.emit(&mut ctx, c, comp, orig, &pv, &sup, &mut sc)?;
+            sc.pv = pv;
+            sc.sup = sup;
         }
+        sc.queue = queue;
+        sc.visited = visited;
+        self.scratch = sc;
         Ok(())
     }
 
@@ -362,16 +429,62 @@ impl<'a> Cut<'a> {
     }
 
     /// The triangle clipped by cell `c` (Sutherland–Hodgman with exact signs).
-    #[allow(clippy::type_complexity)]
-    fn clip_in_cell(&self, ctx: &mut TriCtx, c: u32) -> Result<Option<(Vec<PV>, Vec<Sup>)>, FractureError> {
-        let mut pv = vec![PV::Corner(0), PV::Corner(1), PV::Corner(2)];
-        let mut sup = vec![Sup::Edge(0), Sup::Edge(1), Sup::Edge(2)];
+    /// Leaves the polygon in `sc.pv`/`sc.sup`; false when the cell does not meet the triangle.
+    fn clip_in_cell(&self, ctx: &mut TriCtx, c: u32, sc: &mut ClipScratch) -> Result<bool, FractureError> {
+        let (mut pv, mut sup) = (std::mem::take(&mut sc.pv), std::mem::take(&mut sc.sup));
+        let (mut npv, mut nsup) = (std::mem::take(&mut sc.npv), std::mem::take(&mut sc.nsup));
+        let mut inside = std::mem::take(&mut sc.inside);
+        pv.clear();
+        sup.clear();
+        pv.extend([PV::Corner(0), PV::Corner(1), PV::Corner(2)]);
+        sup.extend([Sup::Edge(0), Sup::Edge(1), Sup::Edge(2)]);
+        let result = self.clip_into(ctx, c, &mut pv, &mut sup, &mut npv, &mut nsup, &mut inside);
+        sc.pv = pv;
+        sc.sup = sup;
+        sc.npv = npv;
+        sc.nsup = nsup;
+        sc.inside = inside;
+        result
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn clip_into(
+        &self,
+        ctx: &mut TriCtx,
+        c: u32,
+        pv: &mut Vec<PV>,
+        sup: &mut Vec<Sup>,
+        npv: &mut Vec<PV>,
+        nsup: &mut Vec<Sup>,
+        inside: &mut Vec<bool>,
+    ) -> Result<bool, FractureError> {
         let cell = &self.cx.cells[c as usize];
-        let mut inside: Vec<bool> = Vec::with_capacity(8);
+        let xf = ctx.x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
         for cp in &cell.planes {
+            // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
+            // that has the triangle strictly on one side either changes nothing or empties it.
+            let [n0, n1, n2, df] = self.cx.planes_f64[cp.plane as usize];
+            let nf = [n0, n1, n2];
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut mag: f64 = df.abs();
+            for x in &xf {
+                let t = [nf[0] * x[0], nf[1] * x[1], nf[2] * x[2]];
+                let v = t[0] + t[1] + t[2] + df;
+                mag = mag.max(t[0].abs() + t[1].abs() + t[2].abs() + df.abs());
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            let bound = mag * 8.0 * f64::EPSILON;
+            let (lo, hi) = if cp.flip { (-hi, -lo) } else { (lo, hi) };
+            if hi < -bound {
+                continue;
+            }
+            if lo > bound {
+                return Ok(false);
+            }
             inside.clear();
             let (mut any_in, mut any_out) = (false, false);
-            for &v in &pv {
+            for &v in pv.iter() {
                 let mut s = self.sign(ctx, v, cp.plane)?;
                 if cp.flip {
                     s = -s;
@@ -381,14 +494,14 @@ impl<'a> Cut<'a> {
                 any_out |= s > 0;
             }
             if !any_in {
-                return Ok(None);
+                return Ok(false);
             }
             if !any_out {
                 continue;
             }
             let n = pv.len();
-            let mut npv = Vec::with_capacity(n + 1);
-            let mut nsup = Vec::with_capacity(n + 1);
+            npv.clear();
+            nsup.clear();
             for i in 0..n {
                 let j = (i + 1) % n;
                 let x = || match sup[i] {
@@ -407,11 +520,11 @@ impl<'a> Cut<'a> {
                     nsup.push(sup[i]);
                 }
             }
-            pv = npv;
-            sup = nsup;
+            std::mem::swap(pv, npv);
+            std::mem::swap(sup, nsup);
         }
         if pv.len() < 3 {
-            return Ok(None);
+            return Ok(false);
         }
         // Split edges on faces that neighbouring cells divide (wood columns).
         for (k, pf) in cell.plane_faces.iter().enumerate() {
@@ -438,10 +551,11 @@ impl<'a> Cut<'a> {
                 }
             }
         }
-        Ok(Some((pv, sup)))
+        Ok(true)
     }
 
     /// Turns a clipped polygon into pool vertices, surface triangles and cut segments.
+    #[allow(clippy::too_many_arguments)]
     fn emit(
         &mut self,
         ctx: &mut TriCtx,
@@ -450,9 +564,13 @@ impl<'a> Cut<'a> {
         orig: [u32; 3],
         pv: &[PV],
         sup: &[Sup],
+        sc: &mut ClipScratch,
     ) -> Result<(), FractureError> {
-        let mut ids = Vec::with_capacity(pv.len());
-        let mut attrs = Vec::with_capacity(pv.len());
+        let (mut ids, mut attrs, mut points) =
+            (std::mem::take(&mut sc.ids), std::mem::take(&mut sc.attrs), std::mem::take(&mut sc.points));
+        ids.clear();
+        attrs.clear();
+        points.clear();
         for &v in pv {
             let (id, attr) = self.vertex(ctx, v, orig, comp)?;
             ids.push(id);
@@ -463,7 +581,8 @@ impl<'a> Cut<'a> {
             let [a, b, cc] = ctx.w.map(|v| self.topo.welded_positions[v as usize]);
             (b - a).cross(cc - a)
         };
-        for [i, j, k] in convex_ears(&ids.iter().map(|&i| self.pool.pos[i as usize]).collect::<Vec<_>>(), tri_normal) {
+        points.extend(ids.iter().map(|&i| self.pool.pos[i as usize]));
+        for [i, j, k] in convex_ears(&points, tri_normal) {
             self.surf.push(SurfTri {
                 cell: c,
                 comp,
@@ -499,6 +618,9 @@ impl<'a> Cut<'a> {
                 self.segs.entry(face).or_default().push(Seg { from: ids[i], to: ids[j], comp });
             }
         }
+        sc.ids = ids;
+        sc.attrs = attrs;
+        sc.points = points;
         Ok(())
     }
 
@@ -578,6 +700,22 @@ impl<'a> Cut<'a> {
         let p = DVec3::new(g[0] / GRID, g[1] / GRID, g[2] / GRID);
         let w = self.placement.to_world(p);
         self.pool.insert(Key::Corner(v), w)
+    }
+}
+
+/// `sign_vertex` with an `f64` shortcut away from the plane.
+#[inline]
+fn sign_vertex_fast(pl: &IPlane, f: &[f64; 4], x: &Coord) -> i8 {
+    let t = [f[0] * x[0] as f64, f[1] * x[1] as f64, f[2] * x[2] as f64];
+    let d = f[3];
+    let v = t[0] + t[1] + t[2] + d;
+    let bound = (t[0].abs() + t[1].abs() + t[2].abs() + d.abs()) * 8.0 * f64::EPSILON;
+    if v > bound {
+        1
+    } else if v < -bound {
+        -1
+    } else {
+        sign_vertex(pl.eval(x), pl)
     }
 }
 

@@ -176,7 +176,9 @@ impl Fracturer {
                 return Err(FractureError::InvalidOption { name, value });
             }
         }
+        let t0 = std::time::Instant::now();
         mesh.validate()?;
+        let t1 = std::time::Instant::now();
         let topo = Topology::new(mesh);
         let report = topo.edge_report();
         if !report.is_closed() {
@@ -186,10 +188,18 @@ impl Fracturer {
                 inconsistent_edges: report.inconsistent_edges,
             });
         }
+        let t2 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
         let mut cut = Cut::new(&complex, mesh, &topo, placement, options)?;
+        let t3 = std::time::Instant::now();
         cut.run()?;
+        let t4 = std::time::Instant::now();
         let (set, stats) = cut.finish()?;
+        if std::env::var_os("SHARDFALL_PROFILE").is_some() {
+            let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
+            let t5 = std::time::Instant::now();
+            eprintln!("validate {:.2} topo {:.2} setup {:.2} cut {:.2} caps+assemble {:.2}", ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4), ms(t4, t5));
+        }
         self.stats = stats;
         Ok(set)
     }

@@ -294,34 +294,38 @@ fn det3_normals(a: &IPlane, b: &IPlane, c: &IPlane) -> i128 {
 
 fn det4_sign(a: &IPlane, b: &IPlane, c: &IPlane, s: &IPlane) -> i8 {
     let rows = [a, b, c, s];
-    let f: Vec<[f64; 4]> = rows
-        .iter()
-        .map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, p.d as f64])
-        .collect();
+    let f: [[f64; 4]; 4] = rows.map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, p.d as f64]);
+    let minor_rows = |i: usize| -> [usize; 3] {
+        match i {
+            0 => [1, 2, 3],
+            1 => [0, 2, 3],
+            2 => [0, 1, 3],
+            _ => [0, 1, 2],
+        }
+    };
     // Laplace expansion along the last column, in f64 with a bound.
     let mut sum = 0.0;
     let mut mag = 0.0;
     for i in 0..4 {
-        let minor: Vec<[f64; 3]> =
-            (0..4).filter(|&k| k != i).map(|k| [f[k][0], f[k][1], f[k][2]]).collect();
-        let (m, mb) = det3_f64(minor[0], minor[1], minor[2]);
+        let [r0, r1, r2] = minor_rows(i);
+        let row = |k: usize| [f[k][0], f[k][1], f[k][2]];
+        let (m, mb) = det3_f64(row(r0), row(r1), row(r2));
         let sign = if (i + 3) % 2 == 0 { 1.0 } else { -1.0 };
         sum += sign * f[i][3] * m;
         // The minor's own error bound plus the rounding of d, of the product and of the sum.
         mag += f[i][3].abs() * (mb * 1.01 + m.abs() * 8.0 * f64::EPSILON);
     }
-    let bound = mag;
-    if sum > bound {
+    if sum > mag {
         return 1;
     }
-    if sum < -bound {
+    if sum < -mag {
         return -1;
     }
     let mut total = I256::ZERO;
     for i in 0..4 {
-        let minor: Vec<[i128; 3]> =
-            (0..4).filter(|&k| k != i).map(|k| rows[k].n.map(i128::from)).collect();
-        let m = det3_exact(&minor[0], &minor[1], &minor[2]);
+        let [r0, r1, r2] = minor_rows(i);
+        let n = |k: usize| rows[k].n.map(i128::from);
+        let m = det3_exact(&n(r0), &n(r1), &n(r2));
         let term = wide(rows[i].d) * m;
         if (i + 3) % 2 == 0 {
             total += term;
