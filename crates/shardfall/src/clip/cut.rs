@@ -6,7 +6,7 @@
 //! once per symbolic key in the [`Pool`] so every fragment that uses a point gets the same
 //! bits.
 
-use super::complex::{Complex, BOX_UNITS, GRID};
+use super::complex::{Complex, GRID};
 use super::FractureError;
 use super::FractureOptions;
 use crate::math::exact::{
@@ -214,20 +214,10 @@ impl<'a> Cut<'a> {
         cx: &'a Complex,
         mesh: &'a Mesh,
         topo: &'a Topology,
+        grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
     ) -> Result<Self, FractureError> {
-        let limit = BOX_UNITS * 0.999;
-        let mut grid = Vec::with_capacity(topo.welded_positions.len());
-        let mut extent: f64 = 0.0;
-        for p in &topo.welded_positions {
-            let q = placement.to_pattern(*p);
-            extent = extent.max(q.abs().max_element());
-            grid.push([(q.x * GRID).round() as i64, (q.y * GRID).round() as i64, (q.z * GRID).round() as i64]);
-        }
-        if !(extent < limit) {
-            return Err(FractureError::ExtentTooLarge { extent, limit });
-        }
         let (comps, comp_of_tri) = topo.components();
         Ok(Cut {
             cx,

@@ -6,7 +6,9 @@ use crate::pattern::{Pattern, PatternError};
 use crate::placement::Placement;
 use crate::mesh::Topology;
 use super::complex::{fingerprint, Complex};
-use super::cut::Cut;
+use super::complex::{BOX_UNITS, GRID};
+use super::cut::{Cut, FxHasher};
+use crate::math::exact::Coord;
 
 /// Options of [`Fracturer::fracture`].
 #[derive(Clone, Debug, PartialEq)]
@@ -179,7 +181,7 @@ impl Fracturer {
         let t0 = std::time::Instant::now();
         mesh.validate()?;
         let t1 = std::time::Instant::now();
-        let topo = Topology::new(mesh);
+        let (grid, topo) = weld_on_grid(mesh, placement)?;
         let report = topo.edge_report();
         if !report.is_closed() {
             return Err(FractureError::NotClosed {
@@ -190,7 +192,7 @@ impl Fracturer {
         }
         let t2 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
-        let mut cut = Cut::new(&complex, mesh, &topo, placement, options)?;
+        let mut cut = Cut::new(&complex, mesh, &topo, grid, placement, options)?;
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();
@@ -203,4 +205,33 @@ impl Fracturer {
         self.stats = stats;
         Ok(set)
     }
+}
+
+/// Brings the mesh into the pattern frame on the exact grid and welds vertices that land on
+/// the same grid point (so "closed" means closed at the cutter's resolution, 2^-24 blast
+/// radii, which also absorbs the ±1e-16 noise some exporters leave on shared corners).
+fn weld_on_grid(mesh: &Mesh, placement: &Placement) -> Result<(Vec<Coord>, Topology), FractureError> {
+    let limit = BOX_UNITS * 0.999;
+    let mut extent: f64 = 0.0;
+    let mut index: std::collections::HashMap<Coord, u32, std::hash::BuildHasherDefault<FxHasher>> =
+        std::collections::HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
+    let mut grid = Vec::new();
+    let mut weld = Vec::with_capacity(mesh.positions.len());
+    let mut welded_positions = Vec::new();
+    for p in &mesh.positions {
+        let q = placement.to_pattern(*p);
+        extent = extent.max(q.abs().max_element());
+        if !(extent < limit) {
+            return Err(FractureError::ExtentTooLarge { extent, limit });
+        }
+        let g = [(q.x * GRID).round() as i64, (q.y * GRID).round() as i64, (q.z * GRID).round() as i64];
+        let id = *index.entry(g).or_insert_with(|| {
+            grid.push(g);
+            welded_positions.push(*p);
+            (grid.len() - 1) as u32
+        });
+        weld.push(id);
+    }
+    let triangles = mesh.indices.iter().map(|t| t.map(|i| weld[i as usize])).collect();
+    Ok((grid, Topology { weld, welded_positions, triangles }))
 }
