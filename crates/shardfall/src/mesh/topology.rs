@@ -1,5 +1,248 @@
-//! Topology (stub).
-/// Topology.
-pub struct Topology {}
-/// Edges.
-pub struct EdgeReport {}
+//! The welded view of a mesh: vertices merged by exact position, and the edge structure
+//! (boundary, non-manifold and inconsistently wound edges, neighbours, components) on it.
+//!
+//! Welding is by bit-identical `f64` position (after turning `-0.0` into `0.0`), never by
+//! a tolerance: file formats split vertices at UV and normal seams but copy the position
+//! exactly, while a tolerance would merge points that are genuinely distinct and make the
+//! result depend on scale.
+//!
+//! Triangles with a repeated welded corner (two corners at the same position) are ignored
+//! by every edge query: they have no area and no well-defined edges. They count as their
+//! own component in [`Topology::components`] and have no neighbours.
+
+use glam::DVec3;
+
+use super::Mesh;
+
+/// Sentinel for "no neighbour" in [`Topology::edge_neighbors`].
+pub const NO_NEIGHBOR: u32 = u32::MAX;
+
+/// A mesh's vertices welded by exact position, with its triangles on the welded vertices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Topology {
+    /// Welded vertex id of every mesh vertex (same length as `mesh.positions`).
+    pub weld: Vec<u32>,
+    /// The distinct positions, indexed by welded id (in order of first appearance).
+    pub welded_positions: Vec<DVec3>,
+    /// The welded corners of every triangle (same length as `mesh.indices`).
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Edge counts of a welded mesh; all zero for a closed, consistently oriented surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EdgeReport {
+    /// Undirected edges used by exactly one triangle (holes, open borders).
+    pub boundary_edges: usize,
+    /// Undirected edges used by more than two triangles.
+    pub non_manifold_edges: usize,
+    /// Edges used by exactly two triangles that traverse them in the same direction
+    /// (one of the two is flipped, or the face is duplicated).
+    pub inconsistent_edges: usize,
+}
+
+impl EdgeReport {
+    /// True when every edge is shared by exactly two oppositely wound triangles.
+    #[must_use]
+    pub fn is_closed(&self) -> bool {
+        self.boundary_edges == 0 && self.non_manifold_edges == 0 && self.inconsistent_edges == 0
+    }
+}
+
+/// Bits of a position with `-0.0` turned into `0.0` (adding `0.0` does exactly that and
+/// leaves every other value unchanged), so equal coordinates give equal keys.
+fn pos_key(p: DVec3) -> [u64; 3] {
+    [
+        (p.x + 0.0).to_bits(),
+        (p.y + 0.0).to_bits(),
+        (p.z + 0.0).to_bits(),
+    ]
+}
+
+/// Table slot of a key: multiply-xor mixing, top bits taken. `f64` bits of round numbers
+/// have all-zero low bits, which is why the high bits of a product are used.
+fn slot(key: &[u64; 3], shift: u32) -> usize {
+    let h = key[0].wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        ^ key[1].rotate_left(21).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+        ^ key[2].rotate_left(42).wrapping_mul(0x1656_67b1_9e37_79f9);
+    ((h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) >> shift) as usize
+}
+
+/// One side of an undirected welded edge `(lo, hi)`: the triangle, its corner `i` (the
+/// edge runs from corner `i` to `i + 1`) and whether it runs from `lo` to `hi`.
+#[derive(Clone, Copy, Default)]
+struct Side {
+    hi: u32,
+    triangle: u32,
+    corner: u8,
+    forward: bool,
+}
+
+impl Topology {
+    /// Welds `mesh` by exact position. Linear time: one probe sequence in an
+    /// open-addressing table per vertex (a general hash map with its wide entries is
+    /// several times slower, and this runs on every fracture input).
+    ///
+    /// Out-of-range indices (which [`Mesh::validate`] rejects) become the welded id
+    /// `u32::MAX` so this never panics; such triangles are then ignored as degenerate.
+    #[must_use]
+    pub fn new(mesh: &Mesh) -> Topology {
+        let n = mesh.positions.len();
+        // At most half full, so probe sequences stay short.
+        let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();
+        let shift = 64 - bits;
+        let mask = (1usize << bits) - 1;
+        let mut table = vec![u32::MAX; 1 << bits];
+        let mut keys: Vec<[u64; 3]> = Vec::new();
+        let mut welded_positions = Vec::new();
+        let mut weld = Vec::with_capacity(n);
+        for &p in &mesh.positions {
+            let key = pos_key(p);
+            let mut i = slot(&key, shift);
+            let id = loop {
+                match table[i] {
+                    u32::MAX => {
+                        let id = keys.len() as u32;
+                        table[i] = id;
+                        keys.push(key);
+                        welded_positions.push(p + DVec3::ZERO);
+                        break id;
+                    }
+                    id if keys[id as usize] == key => break id,
+                    _ => i = (i + 1) & mask,
+                }
+            };
+            weld.push(id);
+        }
+        let triangles = mesh
+            .indices
+            .iter()
+            .map(|tri| tri.map(|i| weld.get(i as usize).copied().unwrap_or(u32::MAX)))
+            .collect();
+        Topology {
+            weld,
+            welded_positions,
+            triangles,
+        }
+    }
+
+    /// True when triangle `t` has three distinct, valid welded corners.
+    fn is_proper(&self, t: usize) -> bool {
+        let [a, b, c] = self.triangles[t];
+        a != b && b != c && a != c && a != u32::MAX && b != u32::MAX && c != u32::MAX
+    }
+
+    /// Calls `f` once per undirected welded edge of the proper triangles with all the
+    /// triangle sides on it, in a deterministic order. Buckets the sides by their lower
+    /// vertex (counting sort), then sorts each small bucket by the higher vertex.
+    fn for_each_edge(&self, mut f: impl FnMut(&[Side])) {
+        let nv = self.welded_positions.len();
+        let mut start = vec![0u32; nv + 1];
+        for (t, tri) in self.triangles.iter().enumerate() {
+            if self.is_proper(t) {
+                for c in 0..3 {
+                    start[tri[c].min(tri[(c + 1) % 3]) as usize + 1] += 1;
+                }
+            }
+        }
+        for v in 0..nv {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut sides = vec![Side::default(); start[nv] as usize];
+        for (t, tri) in self.triangles.iter().enumerate() {
+            if self.is_proper(t) {
+                for c in 0..3 {
+                    let (a, b) = (tri[c], tri[(c + 1) % 3]);
+                    let lo = a.min(b) as usize;
+                    sides[fill[lo] as usize] = Side {
+                        hi: a.max(b),
+                        triangle: t as u32,
+                        corner: c as u8,
+                        forward: a < b,
+                    };
+                    fill[lo] += 1;
+                }
+            }
+        }
+        for v in 0..nv {
+            let bucket = &mut sides[start[v] as usize..start[v + 1] as usize];
+            bucket.sort_unstable_by_key(|s| (s.hi, s.triangle, s.corner));
+            for edge in bucket.chunk_by(|a, b| a.hi == b.hi) {
+                f(edge);
+            }
+        }
+    }
+
+    /// Counts boundary, non-manifold and inconsistently wound edges.
+    #[must_use]
+    pub fn edge_report(&self) -> EdgeReport {
+        let mut report = EdgeReport::default();
+        self.for_each_edge(|sides| match sides {
+            [_] => report.boundary_edges += 1,
+            [a, b] if a.forward == b.forward => report.inconsistent_edges += 1,
+            [_, _] => {}
+            _ => report.non_manifold_edges += 1,
+        });
+        report
+    }
+
+    /// True when every edge is shared by exactly two oppositely wound triangles (a closed,
+    /// consistently oriented surface, possibly of several components).
+    #[must_use]
+    pub fn is_closed(&self) -> bool {
+        self.edge_report().is_closed()
+    }
+
+    /// For every triangle and every edge (corner `i` to corner `i + 1`), the other triangle
+    /// on that welded edge, or [`NO_NEIGHBOR`] on a boundary or non-manifold edge.
+    /// Orientation is not checked: an inconsistently wound neighbour is still a neighbour.
+    #[must_use]
+    pub fn edge_neighbors(&self) -> Vec<[u32; 3]> {
+        let mut out = vec![[NO_NEIGHBOR; 3]; self.triangles.len()];
+        self.for_each_edge(|sides| {
+            if let [a, b] = sides {
+                out[a.triangle as usize][a.corner as usize] = b.triangle;
+                out[b.triangle as usize][b.corner as usize] = a.triangle;
+            }
+        });
+        out
+    }
+
+    /// Edge-connected components of the triangles (non-manifold edges connect too): the
+    /// number of components and the component of each triangle, numbered in order of
+    /// their lowest triangle index.
+    #[must_use]
+    pub fn components(&self) -> (usize, Vec<u32>) {
+        let n = self.triangles.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                let up = parent[parent[x as usize] as usize];
+                parent[x as usize] = up;
+                x = up;
+            }
+            x
+        }
+        self.for_each_edge(|sides| {
+            for s in &sides[1..] {
+                let (ra, rb) = (
+                    find(&mut parent, sides[0].triangle),
+                    find(&mut parent, s.triangle),
+                );
+                // Keep the lower root so the numbering below goes by lowest triangle.
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        });
+        let mut ids = vec![u32::MAX; n];
+        let mut count = 0u32;
+        for t in 0..n {
+            let root = find(&mut parent, t as u32) as usize;
+            if ids[root] == u32::MAX {
+                ids[root] = count;
+                count += 1;
+            }
+            ids[t] = ids[root];
+        }
+        (count as usize, ids)
+    }
+}

@@ -10,14 +10,19 @@
 //! random heights along the grain). The plane shared by cells `i` and `j` is stored
 //! bit-identically in both, negated in one of them.
 
-mod file;
-mod generate;
-mod library;
+pub mod file;
+pub mod generate;
+mod json;
+pub mod library;
+mod polytope;
 mod validate;
-mod wood;
+pub mod wood;
 
-pub use library::PatternLibrary;
+pub use file::{PATTERN_FORMAT, PATTERN_VERSION};
+pub use generate::{MAX_CELLS, MIN_SITE_DISTANCE, VORONOI_BOX_HALF};
+pub use library::{PatternLibrary, LIBRARY_FORMAT};
 pub use validate::{PatternError, PatternReport};
+pub use wood::MIN_SPLIT_GAP;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};

@@ -1,1 +1,241 @@
-//! File I/O (stub).
+//! Reading glTF 2.0 (`.glb`, `.gltf`), OBJ, PLY and STL into [`Mesh`]es, and writing
+//! fragments back out as `.glb`.
+//!
+//! Every loader returns one [`LoadedNode`] per object in the file (a glTF node, an OBJ
+//! `o`), its mesh in world coordinates and in `f64`, validated with [`Mesh::validate`].
+//! Malformed input is an [`IoError`], never a panic: counts in headers are checked
+//! against the bytes actually present before anything is allocated.
+//!
+//! ```
+//! use shardfall::mesh::io::{glb_bytes, load_bytes, Format, OutputNode};
+//! use shardfall::mesh::primitives::cuboid;
+//!
+//! let node = OutputNode {
+//!     name: "crate".into(),
+//!     mesh: cuboid(glam::DVec3::splat(0.5)),
+//!     extras: serde_json::Value::Null,
+//! };
+//! let bytes = glb_bytes(&[node]).unwrap();
+//! let back = load_bytes(&bytes, Format::Glb, "crate").unwrap();
+//! assert_eq!(back[0].mesh.triangle_count(), 12);
+//! ```
+
+mod glb_write;
+mod gltf_read;
+mod obj;
+mod ply;
+mod stl;
+mod text;
+
+pub use glb_write::{glb_bytes, write_glb, OutputNode};
+
+use std::path::{Path, PathBuf};
+
+use super::{Mesh, MeshError};
+
+/// A file format this module reads (all) or writes (`Glb`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// Binary glTF 2.0.
+    Glb,
+    /// JSON glTF 2.0, with embedded (`data:`) or external buffers.
+    Gltf,
+    /// Wavefront OBJ.
+    Obj,
+    /// Stanford PLY (ASCII or binary, either byte order).
+    Ply,
+    /// STL (ASCII or binary).
+    Stl,
+}
+
+impl Format {
+    /// The format named by the file extension (case-insensitive), if it is one of ours.
+    #[must_use]
+    pub fn from_path(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "glb" => Format::Glb,
+            "gltf" => Format::Gltf,
+            "obj" => Format::Obj,
+            "ply" => Format::Ply,
+            "stl" => Format::Stl,
+            _ => return None,
+        })
+    }
+
+    /// Short lower-case name used in error messages.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Glb => "glb",
+            Format::Gltf => "gltf",
+            Format::Obj => "obj",
+            Format::Ply => "ply",
+            Format::Stl => "stl",
+        }
+    }
+}
+
+/// Why a file could not be read or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IoError {
+    /// The operating system refused to read or write `path` (missing file, permissions).
+    #[error("cannot access {}: {source}", path.display())]
+    Io {
+        /// The file involved.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The extension of `path` is not one of `.glb`, `.gltf`, `.obj`, `.ply`, `.stl`.
+    /// Rename the file or call [`load_bytes`] with an explicit [`Format`].
+    #[error("unknown mesh format for {} (expected .glb, .gltf, .obj, .ply or .stl)", path.display())]
+    UnknownFormat {
+        /// The file involved.
+        path: PathBuf,
+    },
+    /// The file is not valid in its format (truncated, malformed numbers, lying counts).
+    /// `line` is the 1-based line for text formats; the message names what was expected.
+    #[error("{format} parse error{}: {message}", line.map(|l| format!(" at line {l}")).unwrap_or_default())]
+    Parse {
+        /// The format being parsed (`"obj"`, `"ply"`, `"stl"`, `"gltf"`).
+        format: &'static str,
+        /// 1-based line number, for text formats.
+        line: Option<usize>,
+        /// What was wrong and what was expected.
+        message: String,
+    },
+    /// The glTF document itself is invalid (reported by the `gltf` crate or by the
+    /// accessor reader: bad JSON, dangling references, out-of-bounds accessors).
+    #[error("invalid glTF: {0}")]
+    Gltf(String),
+    /// A mesh was read but its buffers are unusable (NaN positions, bad indices).
+    #[error("invalid mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// The file parsed but holds no triangles (only points/lines, or no geometry at all).
+    #[error("no triangle meshes in {}", path.display())]
+    NoMeshes {
+        /// The file involved (the name hint for [`load_bytes`]).
+        path: PathBuf,
+    },
+}
+
+impl IoError {
+    fn parse(format: &'static str, line: Option<usize>, message: impl Into<String>) -> IoError {
+        IoError::Parse {
+            format,
+            line,
+            message: message.into(),
+        }
+    }
+}
+
+/// One object read from a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadedNode {
+    /// The node or object name (glTF node name, else mesh name, else `node_<i>`; OBJ `o`
+    /// name; otherwise the file stem).
+    pub name: String,
+    /// The geometry, in world coordinates.
+    pub mesh: Mesh,
+    /// glTF node extras, parsed; `None` for other formats or when absent.
+    pub extras: Option<serde_json::Value>,
+}
+
+/// Reads every mesh node of the file at `path`, the format chosen by extension.
+///
+/// # Errors
+/// [`IoError::UnknownFormat`] for an unknown extension, [`IoError::Io`] when the file
+/// (or an external glTF buffer) cannot be read, parse errors, invalid meshes, and
+/// [`IoError::NoMeshes`] when the file holds no triangles.
+pub fn load(path: &Path) -> Result<Vec<LoadedNode>, IoError> {
+    let format = Format::from_path(path).ok_or_else(|| IoError::UnknownFormat {
+        path: path.to_path_buf(),
+    })?;
+    let bytes = std::fs::read(path).map_err(|source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mesh");
+    // External glTF buffers are resolved next to the file.
+    let base = path.parent().map(|p| {
+        if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        }
+    });
+    load_impl(&bytes, format, stem, base, path)
+}
+
+/// Reads every mesh node from bytes already in memory. `name_hint` names the node of
+/// single-object formats and appears in errors. glTF files with external buffers cannot
+/// be read this way (there is no directory to resolve them in); use [`load`].
+///
+/// # Errors
+/// As [`load`], without the file-system errors.
+pub fn load_bytes(
+    bytes: &[u8],
+    format: Format,
+    name_hint: &str,
+) -> Result<Vec<LoadedNode>, IoError> {
+    load_impl(bytes, format, name_hint, None, Path::new(name_hint))
+}
+
+/// Reads the file at `path` and appends all its nodes into one mesh (world coordinates,
+/// materials merged by name).
+///
+/// # Errors
+/// As [`load`].
+pub fn load_merged(path: &Path) -> Result<Mesh, IoError> {
+    let mut mesh = Mesh::default();
+    for node in load(path)? {
+        mesh.append(&node.mesh);
+    }
+    Ok(mesh)
+}
+
+fn load_impl(
+    bytes: &[u8],
+    format: Format,
+    stem: &str,
+    base: Option<&Path>,
+    path: &Path,
+) -> Result<Vec<LoadedNode>, IoError> {
+    let nodes = match format {
+        Format::Glb | Format::Gltf => gltf_read::read(bytes, base)?,
+        Format::Obj => obj::read(bytes, stem)?,
+        Format::Ply => vec![plain_node(stem, ply::read(bytes)?)],
+        Format::Stl => vec![plain_node(stem, stl::read(bytes)?)],
+    };
+    let nodes: Vec<LoadedNode> = nodes
+        .into_iter()
+        .filter(|n| !n.mesh.indices.is_empty())
+        .collect();
+    if nodes.is_empty() {
+        return Err(IoError::NoMeshes {
+            path: path.to_path_buf(),
+        });
+    }
+    for node in &nodes {
+        node.mesh.validate()?;
+    }
+    Ok(nodes)
+}
+
+fn plain_node(name: &str, mesh: Mesh) -> LoadedNode {
+    LoadedNode {
+        name: name.to_string(),
+        mesh,
+        extras: None,
+    }
+}
+
+/// Fan-triangulates a polygon given as vertex indices: `(p0, p_i, p_i+1)`.
+fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
+    for i in 1..polygon.len().saturating_sub(1) {
+        out.push([polygon[0], polygon[i], polygon[i + 1]]);
+    }
+}

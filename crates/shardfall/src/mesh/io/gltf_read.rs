@@ -1,0 +1,591 @@
+//! glTF 2.0 reader (`.glb` and `.gltf`), one [`LoadedNode`] per node with a mesh.
+//!
+//! Only the `gltf` crate's JSON types (serde) are used: the GLB container, the scene
+//! graph, buffers and accessors are read here with every index, offset, stride and count
+//! checked, because the crate's validator and readers index unchecked and panic on some
+//! invalid files (a POSITION pointing at a missing accessor, a GLB length below 12).
+//! Images are never decoded.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::{DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
+use gltf::json::accessor::{ComponentType, Type};
+use gltf::json::mesh::{Mode, Semantic};
+use gltf::json::validation::Checked;
+use gltf::json::Root;
+
+use super::{IoError, LoadedNode};
+use crate::mesh::{Mesh, SurfaceId};
+
+fn err(message: impl Into<String>) -> IoError {
+    IoError::Gltf(message.into())
+}
+
+/// Accessors without a buffer view are all zeros; a count above this is a lying file.
+const MAX_ZERO_ACCESSOR: usize = 1 << 20;
+
+/// Splits a GLB container into its JSON and optional BIN chunk; anything not starting
+/// with the GLB magic is taken to be JSON.
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), IoError> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok((bytes, None));
+    }
+    let u32_at = |i: usize| {
+        bytes
+            .get(i..i + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    let short = || err(format!("GLB container truncated ({} bytes)", bytes.len()));
+    let version = u32_at(4).ok_or_else(short)?;
+    if version != 2 {
+        return Err(err(format!(
+            "GLB version {version}, only version 2 is supported"
+        )));
+    }
+    let length = u32_at(8).ok_or_else(short)?;
+    if length > bytes.len() || length < 20 {
+        return Err(err(format!(
+            "GLB header declares {length} bytes, the file has {}",
+            bytes.len()
+        )));
+    }
+    let data = &bytes[..length];
+    let chunk = |at: usize| -> Option<(&[u8], &[u8])> {
+        let len = u32_at(at)?;
+        let kind = data.get(at + 4..at + 8)?;
+        Some((kind, data.get(at + 8..(at + 8).checked_add(len)?)?))
+    };
+    let (kind, json) =
+        chunk(12).ok_or_else(|| err("GLB JSON chunk runs past the end of the file"))?;
+    if kind != b"JSON" {
+        return Err(err("the first GLB chunk is not JSON"));
+    }
+    // The BIN chunk, when present, directly follows the JSON chunk.
+    let bin = chunk(20 + json.len()).and_then(|(kind, bin)| (kind == b"BIN\0").then_some(bin));
+    Ok((json, bin))
+}
+
+pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>, IoError> {
+    let (json, blob) = split_glb(bytes)?;
+    let root = Root::from_slice(json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    let buffers = load_buffers(&root, base, blob)?;
+    let reader = Accessors {
+        root: &root,
+        buffers: &buffers,
+    };
+
+    // Roots: the default scene, else every scene, else every node that is nobody's child.
+    let roots: Vec<usize> = match root.scene {
+        Some(scene) => {
+            let scene = root
+                .scenes
+                .get(scene.value())
+                .ok_or_else(|| err("the default scene does not exist"))?;
+            scene.nodes.iter().map(|n| n.value()).collect()
+        }
+        None if !root.scenes.is_empty() => root
+            .scenes
+            .iter()
+            .flat_map(|s| s.nodes.iter().map(|n| n.value()))
+            .collect(),
+        None => {
+            let mut is_child = vec![false; root.nodes.len()];
+            for c in root.nodes.iter().flat_map(|n| n.children.iter().flatten()) {
+                if let Some(flag) = is_child.get_mut(c.value()) {
+                    *flag = true;
+                }
+            }
+            (0..is_child.len()).filter(|&i| !is_child[i]).collect()
+        }
+    };
+
+    let mut visited = vec![false; root.nodes.len()];
+    let mut out = Vec::new();
+    // Depth-first, pre-order, children in file order; `visited` guards against cycles and
+    // nodes listed by several scenes, which an unvalidated hierarchy can contain.
+    let mut stack: Vec<(usize, DMat4)> =
+        roots.iter().rev().map(|&i| (i, DMat4::IDENTITY)).collect();
+    while let Some((i, parent)) = stack.pop() {
+        let node = root
+            .nodes
+            .get(i)
+            .ok_or_else(|| err(format!("node {i} does not exist")))?;
+        if std::mem::replace(&mut visited[i], true) {
+            continue;
+        }
+        let world = parent * local_transform(node);
+        for c in node.children.iter().flatten().rev() {
+            stack.push((c.value(), world));
+        }
+        let Some(mesh_index) = node.mesh else {
+            continue;
+        };
+        let gmesh = root.meshes.get(mesh_index.value()).ok_or_else(|| {
+            err(format!(
+                "node {i} uses mesh {} which does not exist",
+                mesh_index.value()
+            ))
+        })?;
+        let mut mesh = read_mesh(&reader, mesh_index.value(), gmesh)?;
+        transform_mesh(&mut mesh, world);
+        let name = node
+            .name
+            .as_ref()
+            .or(gmesh.name.as_ref())
+            .map_or_else(|| format!("node_{i}"), Clone::clone);
+        let extras = node
+            .extras
+            .as_ref()
+            .and_then(|raw| serde_json::from_str(raw.get()).ok());
+        out.push(LoadedNode { name, mesh, extras });
+    }
+    Ok(out)
+}
+
+fn local_transform(node: &gltf::json::Node) -> DMat4 {
+    if let Some(m) = node.matrix {
+        return DMat4::from_cols_array(&m.map(f64::from));
+    }
+    let t = node
+        .translation
+        .map_or(DVec3::ZERO, |t| DVec3::from_array(t.map(f64::from)));
+    let s = node
+        .scale
+        .map_or(DVec3::ONE, |s| DVec3::from_array(s.map(f64::from)));
+    let r = node
+        .rotation
+        .map_or(DQuat::IDENTITY, |r| DQuat::from_array(r.0.map(f64::from)));
+    // Rotations stored in f32 are slightly off unit length; a zero or non-finite one is
+    // invalid and treated as none.
+    let r = if r.is_finite() && r.length_squared() > 0.0 {
+        r.normalize()
+    } else {
+        DQuat::IDENTITY
+    };
+    DMat4::from_scale_rotation_translation(s, r, t)
+}
+
+/// Applies a node's world transform: positions in `f64`, normals by the inverse
+/// transpose, and a mirroring transform flips the winding so triangles stay outward.
+fn transform_mesh(mesh: &mut Mesh, world: DMat4) {
+    let linear = DMat3::from_mat4(world);
+    let det = linear.determinant();
+    if world != DMat4::IDENTITY {
+        for p in &mut mesh.positions {
+            *p = world.transform_point3(*p);
+        }
+    }
+    if let Some(normals) = &mut mesh.normals {
+        let normal_matrix = if det != 0.0 {
+            linear.inverse().transpose()
+        } else {
+            linear
+        };
+        // Renormalised even without a transform: some files store non-unit normals.
+        for n in normals {
+            *n = (normal_matrix * n.as_dvec3()).normalize_or_zero().as_vec3();
+        }
+    }
+    if det < 0.0 {
+        for t in &mut mesh.indices {
+            t.swap(1, 2);
+        }
+    }
+}
+
+/// The accessors of POSITION, NORMAL and TEXCOORD_0.
+type VertexKey = (usize, Option<usize>, Option<usize>);
+
+/// Reads every triangle primitive of mesh `m` into one mesh in the mesh's own frame.
+fn read_mesh(reader: &Accessors, m: usize, gmesh: &gltf::json::Mesh) -> Result<Mesh, IoError> {
+    let mut mesh = Mesh::default();
+    let mut normals: Vec<Vec3> = Vec::new();
+    let mut uvs: Vec<Vec2> = Vec::new();
+    let (mut any_normal, mut any_uv) = (false, false);
+    // Primitives that share their vertex accessors (one per material is common) share
+    // the vertices too, so the mesh stays indexed as in the file.
+    let mut vertex_base: HashMap<VertexKey, (u32, usize)> = HashMap::new();
+    for (p, prim) in gmesh.primitives.iter().enumerate() {
+        let what = |s: &str| err(format!("mesh {m} primitive {p}: {s}"));
+        let Checked::Valid(mode @ (Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)) =
+            prim.mode
+        else {
+            continue;
+        };
+        let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
+        let Some(pos) = attribute(Semantic::Positions) else {
+            continue;
+        };
+        let (nrm, uv) = (
+            attribute(Semantic::Normals),
+            attribute(Semantic::TexCoords(0)),
+        );
+        let key = (pos, nrm, uv);
+        let (base, count) = match vertex_base.get(&key) {
+            Some(&v) => v,
+            None => {
+                let positions = reader.read(pos, &[Type::Vec3])?;
+                let count = positions.len() / 3;
+                if mesh.positions.len() + count > u32::MAX as usize {
+                    return Err(what("more than 2^32 vertices in one mesh"));
+                }
+                let base = mesh.positions.len() as u32;
+                mesh.positions.extend(
+                    positions
+                        .chunks_exact(3)
+                        .map(|c| DVec3::new(c[0], c[1], c[2])),
+                );
+                let read_attr =
+                    |index: Option<usize>, ty: Type, name: &str| -> Result<Vec<f64>, IoError> {
+                        let dims = ty.multiplicity();
+                        let Some(index) = index else {
+                            return Ok(vec![0.0; count * dims]);
+                        };
+                        let values = reader.read(index, &[ty])?;
+                        if values.len() != count * dims {
+                            let found = values.len() / dims;
+                            return Err(what(&format!(
+                                "{name} has {found} entries, POSITION has {count}"
+                            )));
+                        }
+                        Ok(values)
+                    };
+                let n = read_attr(nrm, Type::Vec3, "NORMAL")?;
+                let t = read_attr(uv, Type::Vec2, "TEXCOORD_0")?;
+                normals.extend(
+                    n.chunks_exact(3)
+                        .map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)),
+                );
+                uvs.extend(
+                    t.chunks_exact(2)
+                        .map(|c| Vec2::new(c[0] as f32, c[1] as f32)),
+                );
+                any_normal |= nrm.is_some();
+                any_uv |= uv.is_some();
+                vertex_base.insert(key, (base, count));
+                (base, count)
+            }
+        };
+        let order: Vec<u32> = match prim.indices {
+            Some(acc) => {
+                let values = reader.read(acc.value(), &[Type::Scalar])?;
+                let mut order = Vec::with_capacity(values.len());
+                for v in values {
+                    if !(v >= 0.0 && v < count as f64 && v.fract() == 0.0) {
+                        return Err(what(&format!(
+                            "index {v} out of range for {count} vertices"
+                        )));
+                    }
+                    order.push(v as u32);
+                }
+                order
+            }
+            None => (0..count as u32).collect(),
+        };
+        let first = mesh.indices.len();
+        let n = order.len();
+        match mode {
+            Mode::TriangleStrip => {
+                for i in 0..n.saturating_sub(2) {
+                    // Every other strip triangle is reversed so all keep the same winding.
+                    let (a, b) = if i % 2 == 0 {
+                        (order[i], order[i + 1])
+                    } else {
+                        (order[i + 1], order[i])
+                    };
+                    mesh.indices.push([a, b, order[i + 2]]);
+                }
+            }
+            Mode::TriangleFan => {
+                for i in 1..n.saturating_sub(1) {
+                    mesh.indices.push([order[0], order[i], order[i + 1]]);
+                }
+            }
+            _ => mesh
+                .indices
+                .extend(order.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
+        }
+        for t in &mut mesh.indices[first..] {
+            *t = t.map(|i| i + base);
+        }
+        let name = match prim.material {
+            None => "default".to_string(),
+            Some(i) => {
+                let material = reader
+                    .root
+                    .materials
+                    .get(i.value())
+                    .ok_or_else(|| what("material does not exist"))?;
+                material
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("material_{}", i.value()))
+            }
+        };
+        let surface = surface_named(&mut mesh.materials, &name);
+        mesh.surfaces.resize(mesh.indices.len(), surface);
+    }
+    if any_normal {
+        mesh.normals = Some(normals);
+    }
+    if any_uv {
+        mesh.uvs = Some(uvs);
+    }
+    Ok(mesh)
+}
+
+/// The surface for a material name. `interior` is what [`glb_bytes`](super::glb_bytes)
+/// writes for caps, so it reads back as [`SurfaceId::INTERIOR`].
+fn surface_named(materials: &mut Vec<String>, name: &str) -> SurfaceId {
+    if name == "interior" {
+        return SurfaceId::INTERIOR;
+    }
+    let i = materials.iter().position(|m| m == name).unwrap_or_else(|| {
+        materials.push(name.to_string());
+        materials.len() - 1
+    });
+    SurfaceId::exterior(i as u32)
+}
+
+fn load_buffers(
+    root: &Root,
+    base: Option<&Path>,
+    blob: Option<&[u8]>,
+) -> Result<Vec<Vec<u8>>, IoError> {
+    let mut blob = blob;
+    let mut out = Vec::with_capacity(root.buffers.len());
+    for (i, buffer) in root.buffers.iter().enumerate() {
+        let data = match buffer.uri.as_deref() {
+            None => blob
+                .take()
+                .ok_or_else(|| err(format!("buffer {i} refers to a missing GLB BIN chunk")))?
+                .to_vec(),
+            Some(uri) if uri.starts_with("data:") => {
+                let (_, payload) = uri.split_once(";base64,").ok_or_else(|| {
+                    err(format!("buffer {i}: only base64 data URIs are supported"))
+                })?;
+                base64_decode(payload)
+                    .ok_or_else(|| err(format!("buffer {i}: invalid base64 data")))?
+            }
+            Some(uri) => {
+                let base = base.ok_or_else(|| {
+                    err(format!("buffer {i} is the external file {uri:?}; load the .gltf from a path to resolve it"))
+                })?;
+                if uri.contains(':') {
+                    return Err(err(format!(
+                        "buffer {i}: unsupported URI scheme in {uri:?}"
+                    )));
+                }
+                let rel = percent_decode(uri)
+                    .ok_or_else(|| err(format!("buffer {i}: invalid URI {uri:?}")))?;
+                let path = base.join(rel);
+                std::fs::read(&path).map_err(|source| IoError::Io { path, source })?
+            }
+        };
+        let declared = buffer.byte_length.0;
+        if (data.len() as u64) < declared {
+            return Err(err(format!(
+                "buffer {i} declares {declared} bytes but holds {}",
+                data.len()
+            )));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+fn percent_decode(s: &str) -> Option<String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// Standard base64 (RFC 4648, `=` padding optional). `None` on any invalid character.
+fn base64_decode(s: &str) -> Option<Vec<u8>> {
+    let mut out = Vec::with_capacity(s.len() / 4 * 3 + 3);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for c in s.trim_end_matches('=').bytes() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            _ => return None,
+        };
+        acc = (acc << 6) | u32::from(v);
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    Some(out)
+}
+
+/// Reads accessors from the JSON and the loaded buffers, with every range checked.
+struct Accessors<'a> {
+    root: &'a Root,
+    buffers: &'a [Vec<u8>],
+}
+
+fn component_size(c: ComponentType) -> usize {
+    match c {
+        ComponentType::I8 | ComponentType::U8 => 1,
+        ComponentType::I16 | ComponentType::U16 => 2,
+        ComponentType::U32 | ComponentType::F32 => 4,
+    }
+}
+
+fn component(c: ComponentType, b: &[u8], normalized: bool) -> f64 {
+    let v = match c {
+        ComponentType::I8 => f64::from(b[0] as i8),
+        ComponentType::U8 => f64::from(b[0]),
+        ComponentType::I16 => f64::from(i16::from_le_bytes([b[0], b[1]])),
+        ComponentType::U16 => f64::from(u16::from_le_bytes([b[0], b[1]])),
+        ComponentType::U32 => f64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        ComponentType::F32 => return f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+    };
+    if !normalized {
+        return v;
+    }
+    // The glTF normalisation rules (KHR_mesh_quantization uses them for positions).
+    match c {
+        ComponentType::I8 => (v / 127.0).max(-1.0),
+        ComponentType::U8 => v / 255.0,
+        ComponentType::I16 => (v / 32767.0).max(-1.0),
+        ComponentType::U16 => v / 65535.0,
+        _ => v,
+    }
+}
+
+impl Accessors<'_> {
+    /// The bytes of buffer view `view`, checked against its buffer.
+    fn view(&self, view: usize) -> Result<(&[u8], Option<usize>), IoError> {
+        let v = self
+            .root
+            .buffer_views
+            .get(view)
+            .ok_or_else(|| err(format!("buffer view {view} does not exist")))?;
+        let buffer = self
+            .buffers
+            .get(v.buffer.value())
+            .ok_or_else(|| err(format!("buffer view {view}: no buffer")))?;
+        let start = v.byte_offset.map_or(0, |o| o.0);
+        let end = start.checked_add(v.byte_length.0);
+        let bytes = end
+            .and_then(|end| buffer.get(usize::try_from(start).ok()?..usize::try_from(end).ok()?))
+            .ok_or_else(|| {
+                err(format!(
+                    "buffer view {view} runs past the end of its buffer"
+                ))
+            })?;
+        Ok((bytes, v.byte_stride.map(|s| s.0)))
+    }
+
+    /// All components of accessor `index` as `f64`, `count × components` long.
+    fn read(&self, index: usize, allowed: &[Type]) -> Result<Vec<f64>, IoError> {
+        let acc = self
+            .root
+            .accessors
+            .get(index)
+            .ok_or_else(|| err(format!("accessor {index} does not exist")))?;
+        let what = |s: &str| err(format!("accessor {index}: {s}"));
+        let (Checked::Valid(ty), Checked::Valid(gc)) = (acc.type_, acc.component_type) else {
+            return Err(what("invalid type or component type"));
+        };
+        if !allowed.contains(&ty) {
+            return Err(what(&format!("has type {ty:?}, expected {allowed:?}")));
+        }
+        let c = gc.0;
+        let dims = ty.multiplicity();
+        let csize = component_size(c);
+        let elem = dims * csize;
+        let count = usize::try_from(acc.count.0).map_err(|_| what("count too large"))?;
+        let total = count
+            .checked_mul(dims)
+            .ok_or_else(|| what("count too large"))?;
+        let mut out = match acc.buffer_view {
+            None => {
+                if count > MAX_ZERO_ACCESSOR {
+                    return Err(what(&format!("{count} elements without a buffer view")));
+                }
+                vec![0.0; total]
+            }
+            Some(view) => {
+                let (bytes, stride) = self.view(view.value())?;
+                let stride = stride.unwrap_or(elem);
+                if stride < elem {
+                    return Err(what(&format!(
+                        "byte stride {stride} is shorter than one element ({elem} bytes)"
+                    )));
+                }
+                let offset = acc.byte_offset.map_or(0, |o| o.0 as usize);
+                let needed = match count {
+                    0 => Some(0),
+                    n => (n - 1)
+                        .checked_mul(stride)
+                        .and_then(|s| s.checked_add(offset)?.checked_add(elem)),
+                };
+                if !needed.is_some_and(|n| n <= bytes.len()) {
+                    return Err(what("runs past the end of its buffer view"));
+                }
+                let mut out = Vec::with_capacity(total);
+                for i in 0..count {
+                    let at = offset + i * stride;
+                    for k in 0..dims {
+                        out.push(component(c, &bytes[at + k * csize..], acc.normalized));
+                    }
+                }
+                out
+            }
+        };
+        if let Some(sparse) = &acc.sparse {
+            let n = usize::try_from(sparse.count.0).map_err(|_| what("sparse count too large"))?;
+            let Checked::Valid(ic) = sparse.indices.component_type else {
+                return Err(what("invalid sparse index type"));
+            };
+            let (ibytes, _) = self.view(sparse.indices.buffer_view.value())?;
+            let (vbytes, _) = self.view(sparse.values.buffer_view.value())?;
+            let (ioff, voff) = (
+                sparse.indices.byte_offset.0 as usize,
+                sparse.values.byte_offset.0 as usize,
+            );
+            let isize = component_size(ic.0);
+            let fits = |bytes: &[u8], off: usize, size: usize| {
+                n.checked_mul(size)
+                    .and_then(|s| s.checked_add(off))
+                    .is_some_and(|end| end <= bytes.len())
+            };
+            if !fits(ibytes, ioff, isize) || !fits(vbytes, voff, elem) {
+                return Err(what("sparse data runs past the end of its buffer view"));
+            }
+            for s in 0..n {
+                let target = component(ic.0, &ibytes[ioff + s * isize..], false) as usize;
+                if target >= count {
+                    return Err(what(&format!(
+                        "sparse index {target} out of range for {count} elements"
+                    )));
+                }
+                for k in 0..dims {
+                    out[target * dims + k] =
+                        component(c, &vbytes[voff + s * elem + k * csize..], acc.normalized);
+                }
+            }
+        }
+        Ok(out)
+    }
+}
