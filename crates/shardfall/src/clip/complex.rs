@@ -63,8 +63,6 @@ pub(crate) struct CVertex {
     /// Every plane through the vertex (sorted).
     pub planes: Vec<u32>,
     pub on_box: bool,
-    /// Cells whose closure holds the vertex (sorted).
-    pub cells: Vec<u32>,
 }
 
 #[derive(Clone, Debug)]
@@ -109,7 +107,7 @@ pub(crate) struct Complex {
     pub lines: HashMap<(u32, u32), Vec<u32>>,
     /// For each vertex, the edge leading one step closer to the box (and the next vertex).
     pub to_box: Vec<Option<(u32, u32)>>,
-    /// Planes of the pattern are bisectors of sites projected across the grain.
+    /// The fingerprint of the pattern it was built from.
     pub fingerprint: u64,
 }
 
@@ -196,6 +194,58 @@ struct PVert {
     def: [u32; 3],
     planes: Vec<u32>,
     alive: bool,
+    /// Position (grid units) and a proven bound on its error per coordinate, for the filter.
+    pos: [f64; 3],
+    err: [f64; 3],
+}
+
+impl PVert {
+    fn new(planes: &[IPlane], def: [u32; 3], set: Vec<u32>) -> PVert {
+        let (pos, err) = vertex_with_error(planes, def);
+        PVert { def, planes: set, alive: true, pos, err }
+    }
+}
+
+/// Cramer's rule in f64 with a bound: the denominator is exact (an i128 determinant), each
+/// numerator carries `det3_f64`'s bound.
+fn vertex_with_error(planes: &[IPlane], def: [u32; 3]) -> ([f64; 3], [f64; 3]) {
+    let (a, b, c) = (&planes[def[0] as usize], &planes[def[1] as usize], &planes[def[2] as usize]);
+    let n = [a.normal_f64(), b.normal_f64(), c.normal_f64()];
+    let d = [-(a.d as f64), -(b.d as f64), -(c.d as f64)];
+    let (x, y, z) = (a.n.map(i128::from), b.n.map(i128::from), c.n.map(i128::from));
+    let den = x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
+        + x[2] * (y[0] * z[1] - y[1] * z[0]);
+    if den == 0 {
+        return ([0.0; 3], [f64::INFINITY; 3]);
+    }
+    let df = den as f64;
+    let mut pos = [0.0; 3];
+    let mut err = [0.0; 3];
+    for k in 0..3 {
+        let mut m = n;
+        for r in 0..3 {
+            m[r][k] = d[r];
+        }
+        let (num, bound) = det3_bound(m[0], m[1], m[2]);
+        let p = num / df;
+        pos[k] = p;
+        err[k] = (bound + num.abs() * 4.0 * f64::EPSILON) / df.abs() + p.abs() * 4.0 * f64::EPSILON;
+    }
+    (pos, err)
+}
+
+fn det3_bound(r0: [f64; 3], r1: [f64; 3], r2: [f64; 3]) -> (f64, f64) {
+    let t = [
+        r0[0] * r1[1] * r2[2],
+        -r0[0] * r1[2] * r2[1],
+        -r0[1] * r1[0] * r2[2],
+        r0[1] * r1[2] * r2[0],
+        r0[2] * r1[0] * r2[1],
+        -r0[2] * r1[1] * r2[0],
+    ];
+    let sum: f64 = t.iter().sum();
+    let mag: f64 = t.iter().map(|x| x.abs()).sum();
+    (sum, mag * 16.0 * f64::EPSILON)
 }
 
 #[derive(Clone)]
@@ -211,6 +261,25 @@ struct Builder<'a> {
 
 impl Builder<'_> {
     fn side(&self, v: &PVert, plane: u32, flip: bool) -> Result<i8, FractureError> {
+        // Planes known to pass through the vertex need no arithmetic (and would always
+        // reach the exact fallback, being exact zeros).
+        if v.def.contains(&plane) || v.planes.contains(&plane) {
+            return Ok(0);
+        }
+        // f64 filter on the cached position.
+        let pl = &self.planes[plane as usize];
+        let nf = pl.normal_f64();
+        let df = pl.d as f64;
+        let terms = [nf[0] * v.pos[0], nf[1] * v.pos[1], nf[2] * v.pos[2]];
+        let value = terms[0] + terms[1] + terms[2] + df;
+        let bound = (nf[0].abs() * v.err[0] + nf[1].abs() * v.err[1] + nf[2].abs() * v.err[2])
+            + (terms[0].abs() + terms[1].abs() + terms[2].abs() + df.abs()) * 8.0 * f64::EPSILON;
+        if value > bound * 1.01 {
+            return Ok(if flip { -1 } else { 1 });
+        }
+        if value < -bound * 1.01 {
+            return Ok(if flip { 1 } else { -1 });
+        }
         let p = &self.planes;
         let s = sign_plane_vertex(
             &p[v.def[0] as usize],
@@ -280,7 +349,7 @@ impl Builder<'_> {
                             planes.push(plane);
                             planes.sort_unstable();
                             planes.dedup();
-                            poly.verts.push(PVert { def: [face.plane, other, plane], planes, alive: true });
+                            poly.verts.push(PVert::new(self.planes, [face.plane, other, plane], planes));
                             sides.push(0);
                             let w = (poly.verts.len() - 1) as u32;
                             cut.insert(key, w);
@@ -341,7 +410,7 @@ impl Builder<'_> {
     }
 }
 
-fn box_poly(box_ids: [u32; 6]) -> Poly {
+fn box_poly(planes_table: &[IPlane], box_ids: [u32; 6]) -> Poly {
     // box_ids: +x, -x, +y, -y, +z, -z planes (all stored canonical as n = e_k, d = ∓B).
     let [px, nx, py, ny, pz, nz] = box_ids;
     let mut verts = Vec::new();
@@ -351,7 +420,7 @@ fn box_poly(box_ids: [u32; 6]) -> Poly {
         let z = if k & 4 == 4 { pz } else { nz };
         let mut planes = vec![x, y, z];
         planes.sort_unstable();
-        verts.push(PVert { def: [x, y, z], planes, alive: true });
+        verts.push(PVert::new(planes_table, [x, y, z], planes));
     }
     // Faces counter-clockwise seen from outside. Vertex index bits: x=1, y=2, z=4.
     let faces = vec![
@@ -412,7 +481,7 @@ impl Complex {
         // Per-cell polytopes.
         let mut polys = Vec::with_capacity(cells.len());
         for (i, c) in cells.iter().enumerate() {
-            let mut poly = box_poly(box_ids);
+            let mut poly = box_poly(&planes, box_ids);
             for cp in &c.planes {
                 if !builder.clip(&mut poly, cp.plane, cp.flip)? {
                     return Err(FractureError::DegeneratePattern(format!("cell {i} is empty on the grid")));
@@ -493,7 +562,8 @@ impl Complex {
             if self.is_box[p as usize] {
                 continue;
             }
-            for &(e, _) in &self.plane_cells[p as usize].clone() {
+            for idx in 0..self.plane_cells[p as usize].len() {
+                let e = self.plane_cells[p as usize][idx].0;
                 if cells_at.contains(&e) {
                     continue;
                 }
@@ -521,7 +591,7 @@ impl Complex {
                 let p = &self.planes;
                 let pos = plane_vertex_f64(&p[def[0] as usize], &p[def[1] as usize], &p[def[2] as usize])
                     .ok_or_else(|| FractureError::Internal("vertex planes do not meet".into()))?;
-                self.vertices.push(CVertex { pos, def, planes: planes_at, on_box: !boxes.is_empty(), cells: cells_at.clone() });
+                self.vertices.push(CVertex { pos, def, planes: planes_at, on_box: !boxes.is_empty() });
                 incident.push(Vec::new());
                 let id = (self.vertices.len() - 1) as u32;
                 for &c in &cells_at {
@@ -711,7 +781,7 @@ impl Complex {
     /// A plane through `a` that does not contain the edge's line, and the side of `b` on it.
     fn edge_cap(&self, builder: &Builder, a: u32, b: u32, line: &[u32]) -> Result<(u32, i8), FractureError> {
         let vb = &self.vertices[b as usize];
-        let pv = PVert { def: vb.def, planes: vb.planes.clone(), alive: true };
+        let pv = PVert::new(&self.planes, vb.def, vb.planes.clone());
         for &p in &self.vertices[a as usize].planes {
             if line.contains(&p) {
                 continue;
@@ -821,10 +891,6 @@ impl Complex {
         self.to_box = to_box;
     }
 
-    /// The index of plane `plane` among `cell`'s planes.
-    pub(crate) fn cell_plane_index(&self, cell: u32, plane: u32) -> Option<usize> {
-        self.cells[cell as usize].planes.iter().position(|cp| cp.plane == plane)
-    }
 }
 
 /// Clips a convex polygon lying on plane `on` by `σ·P ≤ 0`, exactly.
@@ -870,7 +936,7 @@ fn clip_polygon(
             planes.push(plane);
             planes.sort_unstable();
             planes.dedup();
-            out.push(PVert { def: [on, other, plane], planes, alive: true });
+            out.push(PVert::new(builder.planes, [on, other, plane], planes));
         }
     }
     Ok(out)
@@ -888,17 +954,24 @@ mod tests {
         check(&cx);
     }
     fn check(cx: &Complex) {
-        let b = Builder { planes: &cx.planes };
+        // Exact, without the builder's shortcuts: recorded planes pass through the vertex,
+        // and every plane through it is recorded.
+        let p = &cx.planes;
         for (i, v) in cx.vertices.iter().enumerate() {
-            let pv = PVert { def: v.def, planes: v.planes.clone(), alive: true };
-            for &p in &v.planes {
-                assert_eq!(b.side(&pv, p, false).unwrap(), 0, "vertex {i} {v:?} not on plane {p}");
+            let at = |s: usize| sign_plane_vertex(&p[v.def[0] as usize], &p[v.def[1] as usize], &p[v.def[2] as usize], &p[s]);
+            for &q in &v.planes {
+                assert_eq!(at(q as usize), Some(0), "vertex {i} {v:?} not on plane {q}");
             }
-            for (p, _) in cx.planes.iter().enumerate() {
-                if b.side(&pv, p as u32, false).unwrap() == 0 {
-                    assert!(v.planes.contains(&(p as u32)), "vertex {i} {v:?} on plane {p} not recorded; cells of p: {:?}", cx.plane_cells[p]);
+            for q in 0..p.len() {
+                if at(q) == Some(0) {
+                    assert!(v.planes.contains(&(q as u32)), "vertex {i} {v:?} on plane {q} not recorded");
                 }
             }
+        }
+        // Conforming: every face edge is used by faces of all cells around it, twice per cell.
+        for f in &cx.faces {
+            assert_eq!(f.cycle.len(), f.edges.len());
+            assert!(f.front < f.back);
         }
     }
 }
