@@ -1,1 +1,103 @@
-fn main() {}
+//! `shardfall`: generate fracture patterns, fracture meshes, inspect files, run the demo.
+//!
+//! Exit codes: 0 on success, 2 for bad usage or bad input (unreadable or malformed files,
+//! invalid meshes or patterns, absurd parameters), 1 for anything else. Errors print
+//! their whole chain, `error: ...` then one `  caused by: ...` line per cause.
+
+mod args;
+mod demo;
+mod fracture;
+mod inspect;
+mod pattern;
+mod progress;
+mod report;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Run-time destruction of environment meshes: exact Voronoi fracture.
+#[derive(Parser, Debug)]
+#[command(name = "shardfall", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Generate a fracture pattern and save it as JSON.
+    Pattern(pattern::PatternArgs),
+    /// Fracture a closed mesh with a pattern placed at an impact point.
+    Fracture(fracture::FractureArgs),
+    /// Describe a mesh file (per node) or a pattern file (.json).
+    Inspect(inspect::InspectArgs),
+    /// Fracture a built-in scene (a building and a boulder) and write the result.
+    Demo(demo::DemoArgs),
+}
+
+/// An error in what the user asked for (as opposed to a failure while doing it).
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // Help and version go to stdout with code 0; usage errors exit 2.
+        Err(e) => e.exit(),
+    };
+    let result = match cli.command {
+        Command::Pattern(a) => pattern::run(&a),
+        Command::Fracture(a) => fracture::run(&a),
+        Command::Inspect(a) => inspect::run(&a),
+        Command::Demo(a) => demo::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("{}", error_chain(&err));
+            ExitCode::from(exit_code(&err))
+        }
+    }
+}
+
+/// `error: top` and one `  caused by:` line per source. A cause whose text the previous
+/// line already ends with (thiserror's `{0}` wrappers) is not repeated.
+fn error_chain(err: &anyhow::Error) -> String {
+    let mut out = format!("error: {err}");
+    let mut last = err.to_string();
+    for cause in err.chain().skip(1) {
+        let text = cause.to_string();
+        if !last.ends_with(&text) {
+            out.push_str(&format!("\n  caused by: {text}"));
+        }
+        last = text;
+    }
+    out
+}
+
+/// 2 when any error in the chain is about the input or the request, else 1.
+fn exit_code(err: &anyhow::Error) -> u8 {
+    use shardfall::clip::FractureError;
+    let bad_input = err.chain().any(|e| {
+        e.is::<UsageError>()
+            || e.is::<shardfall::mesh::io::IoError>()
+            || e.is::<shardfall::mesh::MeshError>()
+            || e.is::<shardfall::pattern::PatternError>()
+            || e.downcast_ref::<FractureError>()
+                .is_some_and(|f| !matches!(f, FractureError::Internal(_)))
+    });
+    if bad_input {
+        2
+    } else {
+        1
+    }
+}

@@ -1,0 +1,106 @@
+//! The machine-readable fracture report.
+//!
+//! Keys come out sorted (serde_json's default map), numbers in shortest round-trip form,
+//! so the same fracture gives the same bytes; only `timings_ms` varies between runs.
+
+use glam::{DMat3, DVec3};
+use serde_json::{json, Value};
+use shardfall::clip::FractureStats;
+use shardfall::fragment::{Fragment, FragmentSet};
+use shardfall::mesh::{Mesh, Topology};
+use shardfall::placement::Placement;
+
+/// Wall-clock times of the stages, in milliseconds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timings {
+    /// Reading the input (and generating or reading the pattern).
+    pub load: f64,
+    /// The cut alone.
+    pub fracture: f64,
+    /// Writing the outputs.
+    pub write: f64,
+}
+
+fn vec3(v: DVec3) -> Value {
+    json!([v.x, v.y, v.z])
+}
+
+/// A 3×3 matrix as rows (inertia tensors are symmetric, so rows equal columns).
+fn mat3(m: DMat3) -> Value {
+    let t = m.transpose();
+    json!([vec3(t.x_axis), vec3(t.y_axis), vec3(t.z_axis)])
+}
+
+fn bounds(lo: DVec3, hi: DVec3) -> Value {
+    json!({ "min": vec3(lo), "max": vec3(hi) })
+}
+
+/// The placement as `{scale, rotation: [x, y, z, w], translation}`.
+pub fn placement(p: &Placement) -> Value {
+    json!({
+        "scale": p.scale,
+        "rotation": [p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w],
+        "translation": vec3(p.translation),
+    })
+}
+
+fn fragment(f: &Fragment) -> Value {
+    json!({
+        "cell": f.cell,
+        "triangles": f.mesh.triangle_count(),
+        "volume": f.mass.volume,
+        "closed": Topology::new(&f.mesh).is_closed(),
+        "uncut": f.uncut,
+        "centroid": vec3(f.mass.centroid),
+        "mass": f.mass.mass,
+        "inertia": mat3(f.mass.inertia),
+        "bounds": bounds(f.bounds.0, f.bounds.1),
+    })
+}
+
+fn stats(s: &FractureStats) -> Value {
+    json!({
+        "cells_touched": s.cells_touched,
+        "triangles_whole": s.triangles_whole,
+        "triangles_clipped": s.triangles_clipped,
+        "caps": s.caps,
+        "cap_fallbacks": s.cap_fallbacks,
+        "degenerate_dropped": s.degenerate_dropped,
+    })
+}
+
+/// |Σ fragment volumes − input volume| / input volume.
+pub fn volume_error(set: &FragmentSet, input_volume: f64) -> f64 {
+    (set.total_volume() - input_volume).abs() / input_volume.abs()
+}
+
+/// Everything known about one fracture. `pattern` describes where the pattern came from.
+pub fn fracture(
+    input: &Mesh,
+    pattern: Value,
+    place: &Placement,
+    set: &FragmentSet,
+    fracture_stats: &FractureStats,
+    timings: Timings,
+) -> Value {
+    let input_volume = input.signed_volume();
+    json!({
+        "input": { "triangles": input.triangle_count(), "volume": input_volume },
+        "pattern": pattern,
+        "placement": placement(place),
+        "fragments": set.fragments.iter().map(fragment).collect::<Vec<_>>(),
+        "bonds": set.bonds.iter().map(|b| json!({ "a": b.a, "b": b.b, "area": b.area })).collect::<Vec<_>>(),
+        "volume_error": volume_error(set, input_volume),
+        "stats": stats(fracture_stats),
+        "timings_ms": {
+            "load": timings.load,
+            "fracture": timings.fracture,
+            "write": timings.write,
+        },
+    })
+}
+
+/// The glb extras of a fragment: `{"shardfall": {"cell": i, "volume": v}}`.
+pub fn fragment_extras(f: &Fragment) -> Value {
+    json!({ "shardfall": { "cell": f.cell, "volume": f.mass.volume } })
+}

@@ -1,0 +1,580 @@
+//! The `shardfall` binary end to end: every subcommand's output is what it claims (valid
+//! patterns, closed fragments filling the input's volume, reports with every field),
+//! the same inputs give the same bytes, and bad input exits non-zero naming the problem.
+//!
+//! Index:
+//! - `pattern_*`: `shardfall pattern` writes a file that loads and validates.
+//! - `fracture_*`: a generated box, negative impact coordinates, the report, determinism.
+//! - `bad_*`: missing file, NaN in an OBJ, malformed pattern JSON, zero and negative
+//!   radius, zero cells, conflicting flags: exit code 2 and a message naming the problem.
+//! - `inspect_*`: closedness and volume of meshes, the summary of a pattern.
+//! - `demo_*`: the built-in scene.
+//! - `real_*`: shared data (skipped with a message when absent).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use glam::DVec3;
+use serde_json::Value;
+use shardfall::mesh::io::{self, OutputNode};
+use shardfall::mesh::primitives;
+use shardfall::pattern::Pattern;
+use shardfall_testkit::{
+    check_closed_manifold, check_oriented_outward, digest, require_data, volume,
+};
+
+/// A fresh folder for one test, removed afterwards.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> TempDir {
+        let dir = std::env::temp_dir().join(format!("shardfall-cli-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        TempDir(dir)
+    }
+
+    fn path(&self, file: &str) -> PathBuf {
+        self.0.join(file)
+    }
+
+    fn str(&self, file: &str) -> String {
+        self.path(file).to_str().unwrap().to_string()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn shardfall(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_shardfall"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[track_caller]
+fn assert_ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        stdout(out),
+        stderr(out)
+    );
+}
+
+/// Asserts a failure with exit code 2 whose stderr names every one of `words`.
+#[track_caller]
+fn assert_bad_input(out: &Output, words: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "stderr:\n{err}");
+    assert!(err.contains("error"), "no error line:\n{err}");
+    for w in words {
+        assert!(
+            err.to_lowercase().contains(&w.to_lowercase()),
+            "stderr does not name {w:?}:\n{err}"
+        );
+    }
+}
+
+/// The box `[-0.5, 0.5] × [0, 1] × [-0.5, 0.5]` as a glb in `dir`.
+fn write_box(dir: &TempDir) -> PathBuf {
+    let path = dir.path("box.glb");
+    let mesh = primitives::box_at(DVec3::new(-0.5, 0.0, -0.5), DVec3::new(0.5, 1.0, 0.5));
+    io::write_glb(
+        &path,
+        &[OutputNode {
+            name: "box".into(),
+            mesh,
+            extras: Value::Null,
+        }],
+    )
+    .unwrap();
+    path
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Fractures `input` with a generated concrete pattern and checks the output file and
+/// report against each other and against the invariants; returns the report.
+fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius: &str) -> Value {
+    let (glb, report) = (dir.str("out.glb"), dir.str("report.json"));
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        cells,
+        "--at",
+        at,
+        "--radius",
+        radius,
+        "--seed",
+        "3",
+        "--out",
+        &glb,
+        "--report",
+        &report,
+    ]);
+    assert_ok(&out);
+    assert!(
+        stdout(&out).contains("fragments"),
+        "no summary: {}",
+        stdout(&out)
+    );
+    let doc = read_json(Path::new(&report));
+    for key in [
+        "placement",
+        "fragments",
+        "bonds",
+        "input",
+        "volume_error",
+        "stats",
+        "timings_ms",
+    ] {
+        assert!(doc.get(key).is_some(), "report lacks {key}: {doc}");
+    }
+    for key in ["scale", "rotation", "translation"] {
+        assert!(doc["placement"].get(key).is_some(), "placement lacks {key}");
+    }
+    assert_eq!(doc["placement"]["rotation"].as_array().unwrap().len(), 4);
+    for key in ["fracture", "load", "write"] {
+        assert!(doc["timings_ms"][key].is_number(), "timings lack {key}");
+    }
+    let error = doc["volume_error"].as_f64().unwrap();
+    assert!(error < 1e-6, "volume error {error}");
+
+    let fragments = doc["fragments"].as_array().unwrap();
+    assert!(!fragments.is_empty());
+    for f in fragments {
+        for key in [
+            "cell",
+            "triangles",
+            "volume",
+            "closed",
+            "centroid",
+            "mass",
+            "bounds",
+            "inertia",
+        ] {
+            assert!(f.get(key).is_some(), "fragment lacks {key}: {f}");
+        }
+        assert_eq!(f["closed"], true, "{f}");
+        assert_eq!(f["inertia"].as_array().unwrap().len(), 3);
+    }
+    for b in doc["bonds"].as_array().unwrap() {
+        assert!(b["a"].as_u64().unwrap() < b["b"].as_u64().unwrap());
+        assert!(b["area"].as_f64().unwrap() > 0.0);
+    }
+
+    // The glb: one closed node per fragment, extras matching the report.
+    let nodes = io::load(Path::new(&glb)).unwrap();
+    assert_eq!(nodes.len(), fragments.len());
+    for (k, (node, f)) in nodes.iter().zip(fragments).enumerate() {
+        assert_eq!(node.name, format!("fragment_{k}"));
+        let extras = &node.extras.as_ref().expect("extras")["shardfall"];
+        assert_eq!(extras["cell"], f["cell"]);
+        assert_eq!(extras["volume"], f["volume"]);
+        check_closed_manifold(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
+        check_oriented_outward(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
+        // Positions went through f32 (relative to the node centre).
+        let v = f["volume"].as_f64().unwrap();
+        assert!(
+            (volume(&node.mesh) - v).abs() <= 1e-4 * v.abs().max(1e-9),
+            "{}",
+            node.name
+        );
+    }
+    doc
+}
+
+#[test]
+fn pattern_writes_a_valid_file() {
+    let dir = TempDir::new("pattern");
+    for (material, cells) in [("concrete", "24"), ("wood", "8")] {
+        let file = dir.str(&format!("{material}.json"));
+        let out = shardfall(&[
+            "pattern",
+            "--material",
+            material,
+            "--cells",
+            cells,
+            "--seed",
+            "5",
+            "--out",
+            &file,
+        ]);
+        assert_ok(&out);
+        let pattern = Pattern::load(&file).unwrap();
+        pattern.validate().unwrap();
+        assert_eq!(pattern.material.name(), material);
+        assert_eq!(pattern.seed, 5);
+    }
+    let centered = dir.str("centered.json");
+    let out = shardfall(&[
+        "pattern",
+        "--material",
+        "concrete",
+        "--cells",
+        "16",
+        "--packing",
+        "centered",
+        "--out",
+        &centered,
+    ]);
+    assert_ok(&out);
+    assert_eq!(Pattern::load(&centered).unwrap().len(), 16);
+}
+
+#[test]
+fn fracture_a_box_with_negative_coordinates() {
+    let dir = TempDir::new("box");
+    let input = write_box(&dir);
+    let doc = fracture_and_check(&dir, &input, "16", "-0.1,0.2,-0.3", "0.8");
+    assert!((doc["input"]["volume"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert_eq!(doc["input"]["triangles"], 12);
+    assert_eq!(
+        doc["placement"]["translation"],
+        serde_json::json!([-0.1, 0.2, -0.3])
+    );
+    assert_eq!(doc["placement"]["scale"], 0.8);
+}
+
+#[test]
+fn fracture_with_a_pattern_file_and_density() {
+    let dir = TempDir::new("patternfile");
+    let input = write_box(&dir);
+    let pattern = dir.str("p.json");
+    assert_ok(&shardfall(&[
+        "pattern",
+        "--material",
+        "wood",
+        "--cells",
+        "6",
+        "--seed",
+        "2",
+        "--out",
+        &pattern,
+    ]));
+    let report = dir.str("r.json");
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--pattern",
+        &pattern,
+        "--at",
+        "0,0.5,0",
+        "--radius",
+        "0.6",
+        "--density",
+        "2400",
+        "--out",
+        &dir.str("o.glb"),
+        "--report",
+        &report,
+    ]);
+    assert_ok(&out);
+    let doc = read_json(Path::new(&report));
+    assert!(doc["volume_error"].as_f64().unwrap() < 1e-6);
+    let total_mass: f64 = doc["fragments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["mass"].as_f64().unwrap())
+        .sum();
+    assert!((total_mass - 2400.0).abs() < 1e-6 * 2400.0, "{total_mass}");
+}
+
+#[test]
+fn fracture_is_deterministic() {
+    let dir = TempDir::new("determinism");
+    let input = write_box(&dir);
+    let run = |k: u32| {
+        let (glb, report) = (
+            dir.str(&format!("o{k}.glb")),
+            dir.str(&format!("r{k}.json")),
+        );
+        let out = shardfall(&[
+            "fracture",
+            input.to_str().unwrap(),
+            "--material",
+            "concrete",
+            "--cells",
+            "32",
+            "--at",
+            "0.2,0.4,-0.1",
+            "--radius",
+            "0.7",
+            "--seed",
+            "11",
+            "--out",
+            &glb,
+            "--report",
+            &report,
+        ]);
+        assert_ok(&out);
+        let mut doc = read_json(Path::new(&report));
+        doc.as_object_mut().unwrap().remove("timings_ms");
+        (digest(&std::fs::read(glb).unwrap()), doc)
+    };
+    let (glb_a, report_a) = run(0);
+    let (glb_b, report_b) = run(1);
+    assert_eq!(glb_a, glb_b, "glb bytes differ between identical runs");
+    assert_eq!(
+        report_a, report_b,
+        "reports differ (beyond timings) between identical runs"
+    );
+}
+
+#[test]
+fn bad_missing_input() {
+    let dir = TempDir::new("missing");
+    let out = shardfall(&[
+        "fracture",
+        &dir.str("nope.ply"),
+        "--material",
+        "concrete",
+        "--cells",
+        "8",
+        "--at",
+        "0,0,0",
+        "--radius",
+        "1",
+        "--out",
+        &dir.str("o.glb"),
+    ]);
+    assert_bad_input(&out, &["nope.ply"]);
+    assert!(!dir.path("o.glb").exists());
+}
+
+#[test]
+fn bad_nan_in_obj() {
+    let dir = TempDir::new("nan");
+    let obj = dir.path("nan.obj");
+    std::fs::write(
+        &obj,
+        "v nan 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
+    let out = shardfall(&[
+        "fracture",
+        obj.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        "8",
+        "--at",
+        "0,0,0",
+        "--radius",
+        "1",
+        "--out",
+        &dir.str("o.glb"),
+    ]);
+    assert_bad_input(&out, &["nan.obj", "non-finite"]);
+    assert_bad_input(
+        &shardfall(&["inspect", obj.to_str().unwrap()]),
+        &["non-finite"],
+    );
+}
+
+#[test]
+fn bad_pattern_json() {
+    let dir = TempDir::new("badjson");
+    let input = write_box(&dir);
+    let pattern = dir.path("broken.json");
+    std::fs::write(&pattern, "{\"format\": \"shardfall-pattern\", \"cells\": [").unwrap();
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--pattern",
+        pattern.to_str().unwrap(),
+        "--at",
+        "0,0,0",
+        "--radius",
+        "1",
+        "--out",
+        &dir.str("o.glb"),
+    ]);
+    assert_bad_input(&out, &["broken.json", "json"]);
+    assert_bad_input(
+        &shardfall(&["inspect", pattern.to_str().unwrap()]),
+        &["broken.json"],
+    );
+}
+
+#[test]
+fn bad_numbers_on_the_command_line() {
+    let dir = TempDir::new("badnumbers");
+    let input = write_box(&dir);
+    let glb = dir.str("o.glb");
+    let base = |radius: &str, cells: &str| {
+        shardfall(&[
+            "fracture",
+            input.to_str().unwrap(),
+            "--material",
+            "concrete",
+            "--cells",
+            cells,
+            "--at",
+            "0,0,0",
+            "--radius",
+            radius,
+            "--out",
+            &glb,
+        ])
+    };
+    assert_bad_input(&base("0", "8"), &["radius", "positive"]);
+    assert_bad_input(&base("-1", "8"), &["radius", "positive"]);
+    assert_bad_input(&base("nan", "8"), &["radius"]);
+    assert_bad_input(&base("1", "0"), &["cells"]);
+    let pattern_zero = shardfall(&[
+        "pattern",
+        "--material",
+        "concrete",
+        "--cells",
+        "0",
+        "--out",
+        &dir.str("p.json"),
+    ]);
+    assert_bad_input(&pattern_zero, &["cells"]);
+    let bad_at = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        "8",
+        "--at",
+        "1,2",
+        "--radius",
+        "1",
+        "--out",
+        &glb,
+    ]);
+    assert_bad_input(&bad_at, &["--at", "X,Y,Z"]);
+    let both = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--pattern",
+        "p.json",
+        "--material",
+        "wood",
+        "--cells",
+        "4",
+        "--at",
+        "0,0,0",
+        "--radius",
+        "1",
+        "--out",
+        &glb,
+    ]);
+    assert_bad_input(&both, &["--pattern"]);
+    assert!(!dir.path("o.glb").exists());
+}
+
+#[test]
+fn inspect_a_mesh_and_a_pattern() {
+    let dir = TempDir::new("inspect");
+    let input = write_box(&dir);
+    let out = shardfall(&["inspect", input.to_str().unwrap()]);
+    assert_ok(&out);
+    let text = stdout(&out);
+    assert!(text.contains("closed:    yes"), "{text}");
+    assert!(text.contains("volume:    1"), "{text}");
+    assert!(text.contains("triangles: 12"), "{text}");
+
+    let out = shardfall(&["inspect", "--json", input.to_str().unwrap()]);
+    assert_ok(&out);
+    let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(doc["nodes"][0]["closed"], true);
+    assert!((doc["nodes"][0]["volume"].as_f64().unwrap() - 1.0).abs() < 1e-9);
+
+    // An open mesh: closed no, with the boundary edges counted.
+    let mut open = primitives::cuboid(DVec3::splat(0.5));
+    open.indices.pop();
+    open.surfaces.pop();
+    let open_path = dir.path("open.glb");
+    io::write_glb(
+        &open_path,
+        &[OutputNode {
+            name: "open".into(),
+            mesh: open,
+            extras: Value::Null,
+        }],
+    )
+    .unwrap();
+    let out = shardfall(&["inspect", open_path.to_str().unwrap()]);
+    assert_ok(&out);
+    assert!(
+        stdout(&out).contains("closed:    no (3 boundary"),
+        "{}",
+        stdout(&out)
+    );
+
+    let pattern = dir.str("p.json");
+    assert_ok(&shardfall(&[
+        "pattern",
+        "--material",
+        "concrete",
+        "--cells",
+        "12",
+        "--out",
+        &pattern,
+    ]));
+    let out = shardfall(&["inspect", "--json", &pattern]);
+    assert_ok(&out);
+    let doc: Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(doc["material"], "concrete");
+    assert_eq!(doc["cells"], 12);
+    assert_eq!(doc["valid"], true);
+    assert!(doc["bounded_cells"].as_u64().unwrap() <= 12);
+}
+
+#[test]
+fn demo_writes_the_scene() {
+    let dir = TempDir::new("demo");
+    let out_dir = dir.str("scene");
+    let out = shardfall(&["demo", "--out", &out_dir]);
+    assert_ok(&out);
+    let nodes = io::load(&dir.path("scene/fragments.glb")).unwrap();
+    assert!(nodes.iter().any(|n| n.name.starts_with("building/")));
+    assert!(nodes.iter().any(|n| n.name.starts_with("boulder/")));
+    let doc = read_json(&dir.path("scene/report.json"));
+    for object in doc["objects"].as_array().unwrap() {
+        assert!(
+            object["volume_error"].as_f64().unwrap() < 1e-6,
+            "{}",
+            object["name"]
+        );
+    }
+}
+
+#[test]
+fn real_building_with_64_cells() {
+    let Some(building) = require_data("meshes/building.ply") else {
+        return;
+    };
+    let mesh = io::load_merged(&building).unwrap();
+    let (lo, hi) = mesh.bounds().unwrap();
+    let centre = (lo + hi) * 0.5;
+    let radius = 0.5 * (hi - lo).length() * 0.5;
+    let dir = TempDir::new("building");
+    let at = format!("{},{},{}", centre.x, centre.y, centre.z);
+    let doc = fracture_and_check(&dir, &building, "64", &at, &radius.to_string());
+    assert!(doc["fragments"].as_array().unwrap().len() > 1);
+}

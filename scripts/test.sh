@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The whole test suite, as CI runs it: formatting, lints, tests, docs, and the
+# manifold3d oracle when Python is available. Run from anywhere: bash scripts/test.sh
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all --check
+
+step "cargo clippy"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test"
+cargo test --workspace
+
+step "cargo doc"
+RUSTDOCFLAGS=-Dwarnings cargo doc --no-deps --workspace
+
+step "manifold3d oracle"
+if ! command -v python3 >/dev/null; then
+    echo "skipping the manifold3d oracle: python3 not found"
+elif ! bash benches/setup.sh; then
+    echo "skipping the manifold3d oracle: benches/setup.sh could not install benches/requirements.txt"
+else
+    bash benches/oracle_test.sh
+fi
