@@ -17,7 +17,8 @@ Modes:
       --tolerance (default 1e-6) of the input volume in any cell exits 1.
 
   manifold_compare.py --bench [--cli PATH] [--data DIR] [--out RESULTS.json]
-      Times shardfall (the CLI's `timings_ms.fracture`) and manifold3d on the
+      Times shardfall (the CLI's `timings_ms.fracture`, the cut with the pattern's complex
+      built; `prepare` is reported beside it) and manifold3d on the
       benchmark cases (see BENCH_MESHES and BENCH_CELLS), median of --runs runs,
       and writes the results as JSON.
 
@@ -249,12 +250,14 @@ def bench(args):
                 pattern_path = tmp / f"p{cells}.json"
                 run([cli, "pattern", "--material", "concrete", "--cells", str(cells), "--seed", str(BENCH_SEED), "--out", pattern_path])
                 ours = []
+                prep = []
                 for _ in range(args.runs):
                     report_path = tmp / "r.json"
                     run([cli, "fracture", path, "--pattern", pattern_path, "--at", at, "--radius", repr(radius),
                          "--seed", str(BENCH_SEED), "--out", tmp / "o.glb", "--report", report_path])
                     report = json.loads(report_path.read_text())
                     ours.append(report["timings_ms"]["fracture"])
+                    prep.append(report["timings_ms"].get("prepare", 0.0))
                 pattern = json.loads(pattern_path.read_text())
                 theirs = []
                 for _ in range(args.runs):
@@ -267,12 +270,13 @@ def bench(args):
                     "cells": cells,
                     "fragments": len(report["fragments"]),
                     "shardfall_ms": statistics.median(ours),
+                    "shardfall_prepare_ms": statistics.median(prep),
                     "manifold3d_ms": statistics.median(theirs),
                     "runs": args.runs,
                 }
                 results.append(row)
                 print(
-                    f"{name:>15} {cells:>4} cells: shardfall {row['shardfall_ms']:9.1f} ms, "
+                    f"{name:>15} {cells:>4} cells: shardfall {row['shardfall_ms']:9.1f} ms (+{row['shardfall_prepare_ms']:.1f} prepare), "
                     f"manifold3d {row['manifold3d_ms']:9.1f} ms ({row['fragments']} fragments)",
                     flush=True,
                 )

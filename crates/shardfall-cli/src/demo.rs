@@ -74,6 +74,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         let timings = Timings {
             load: load_ms,
             fracture: outcome.millis,
+            prepare: outcome.prepare_millis,
             write: 0.0,
         };
         let pattern_info =

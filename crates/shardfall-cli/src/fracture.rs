@@ -67,8 +67,11 @@ pub struct Outcome {
     pub set: FragmentSet,
     /// The cutter's counters.
     pub stats: shardfall::clip::FractureStats,
-    /// Milliseconds spent in the cut.
+    /// Milliseconds spent in the cut (the pattern's exact complex already built).
     pub millis: f64,
+    /// Milliseconds spent building the pattern's exact cell complex (once per pattern; a
+    /// program that keeps its `Fracturer` pays it once for all blasts with that pattern).
+    pub prepare_millis: f64,
 }
 
 /// Cuts `mesh`, timing the cut alone.
@@ -80,12 +83,16 @@ pub fn cut(
 ) -> anyhow::Result<Outcome> {
     let mut fracturer = Fracturer::new();
     let start = Instant::now();
+    fracturer.prepare(pattern)?;
+    let prepare_millis = start.elapsed().as_secs_f64() * 1e3;
+    let start = Instant::now();
     let set = fracturer.fracture(mesh, pattern, placement, options)?;
     let millis = start.elapsed().as_secs_f64() * 1e3;
     Ok(Outcome {
         set,
         stats: fracturer.last_stats().clone(),
         millis,
+        prepare_millis,
     })
 }
 
@@ -155,6 +162,7 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
     let timings = Timings {
         load: load_ms,
         fracture: outcome.millis,
+        prepare: outcome.prepare_millis,
         write: start.elapsed().as_secs_f64() * 1e3,
     };
     if let Some(path) = &a.report {

@@ -17,6 +17,8 @@ pub struct Timings {
     pub load: f64,
     /// The cut alone.
     pub fracture: f64,
+    /// Building the pattern's exact cell complex (once per pattern).
+    pub prepare: f64,
     /// Writing the outputs.
     pub write: f64,
 }
@@ -95,6 +97,7 @@ pub fn fracture(
         "timings_ms": {
             "load": timings.load,
             "fracture": timings.fracture,
+            "prepare": timings.prepare,
             "write": timings.write,
         },
     })

@@ -19,14 +19,21 @@ pub struct Placement {
 
 impl Placement {
     /// No scale, rotation or translation.
-    pub const IDENTITY: Placement =
-        Placement { scale: 1.0, rotation: DQuat::IDENTITY, translation: DVec3::ZERO };
+    pub const IDENTITY: Placement = Placement {
+        scale: 1.0,
+        rotation: DQuat::IDENTITY,
+        translation: DVec3::ZERO,
+    };
 
     /// A placement at `at` with the blast `radius` and a uniformly random rotation from `seed`.
     #[must_use]
     pub fn random(seed: u64, at: DVec3, radius: f64) -> Self {
         let mut rng = Rng::new(seed ^ 0x9e37_79b9_7f4a_7c15);
-        Placement { scale: radius, rotation: rng.rotation(), translation: at }
+        Placement {
+            scale: radius,
+            rotation: rng.rotation(),
+            translation: at,
+        }
     }
 
     /// A placement whose pattern grain (`+Z`) follows `axis`, with a random spin about it.
@@ -36,7 +43,11 @@ impl Placement {
         let axis = axis.normalize_or(DVec3::Y);
         let spin = DQuat::from_rotation_z(rng.next_f64() * std::f64::consts::TAU);
         let align = DQuat::from_rotation_arc(DVec3::Z, axis);
-        Placement { scale: radius, rotation: (align * spin).normalize(), translation: at }
+        Placement {
+            scale: radius,
+            rotation: (align * spin).normalize(),
+            translation: at,
+        }
     }
 
     /// Pattern frame → world.

@@ -2,12 +2,11 @@
 //! into connected pieces, attach attributes, compute mass properties and bonds.
 
 use super::caps::Caps;
-use super::cut::{Attr, Cut, FxMap};
+use super::cut::{Attr, Cut, FxMap, WHOLE};
 use super::{FractureError, FractureStats};
 use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
-use crate::mesh::{planar_uv, Mesh, SurfaceId};
-use glam::{DVec3, Vec2, Vec3};
-use std::collections::BTreeMap;
+use crate::mesh::{plane_axes, Mesh, SurfaceId};
+use glam::{DVec2, DVec3, Vec2, Vec3};
 
 #[derive(Clone, Copy)]
 enum Src {
@@ -28,46 +27,118 @@ impl Cut<'_> {
     /// Builds the caps, then the fragments and their bonds.
     pub(crate) fn finish(mut self) -> Result<(FragmentSet, FractureStats), FractureError> {
         let tc = std::time::Instant::now();
-        let caps = self.build_caps()?;
-        let tc1 = std::time::Instant::now();
-        let Caps { caps, full_cells, fallbacks, failures } = caps;
-        let mut groups: BTreeMap<(u32, u32), Vec<(Src, [u32; 3])>> = BTreeMap::new();
-        for (i, t) in self.surf.iter().enumerate() {
-            groups.entry((t.cell, t.comp)).or_default().push((Src::Surf(i as u32), t.v));
+        // Surface triangles grouped by (cell, comp): a counting sort by cell (stable, so a
+        // group keeps triangle order), then a stable sort by component inside each cell
+        // (one linear pass for the usual one-component mesh).
+        let ncells = self.cx.cells.len();
+        let mut cell_start = vec![0u32; ncells + 1];
+        for t in &self.surf {
+            cell_start[t.cell as usize + 1] += 1;
         }
-        let wanted: std::collections::BTreeSet<(u32, u32)> =
-            groups.keys().copied().chain(full_cells.iter().copied()).collect();
+        for c in 0..ncells {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut order = vec![0u32; self.surf.len()];
+        {
+            let mut fill = cell_start.clone();
+            for (i, t) in self.surf.iter().enumerate() {
+                order[fill[t.cell as usize] as usize] = i as u32;
+                fill[t.cell as usize] += 1;
+            }
+        }
+        for c in 0..ncells {
+            let slice = &mut order[cell_start[c] as usize..cell_start[c + 1] as usize];
+            if slice.len() > 1 {
+                slice.sort_by_key(|&i| self.surf[i as usize].comp);
+            }
+        }
+        // (cell, comp) of every group with a surface triangle, ascending, and its range.
+        let mut touched: Vec<(u32, u32)> = Vec::new();
+        let mut ranges: Vec<(u32, u32)> = Vec::new();
+        for (i, &si) in order.iter().enumerate() {
+            let t = &self.surf[si as usize];
+            if touched.last() != Some(&(t.cell, t.comp)) {
+                touched.push((t.cell, t.comp));
+                ranges.push((i as u32, i as u32));
+            }
+            if let Some(r) = ranges.last_mut() {
+                r.1 += 1;
+            }
+        }
+        let caps = self.build_caps(&touched)?;
+        let tc1 = std::time::Instant::now();
+        let Caps {
+            caps,
+            full_cells,
+            fallbacks,
+            failures,
+        } = caps;
+        // Every group: touched, or wholly inside the solid (no surface triangle).
+        let mut groups: Vec<((u32, u32), (u32, u32))> = touched
+            .iter()
+            .copied()
+            .zip(ranges.iter().copied())
+            .collect();
+        groups.extend(full_cells.iter().map(|&k| (k, (0, 0))));
+        groups.sort_unstable_by_key(|g| g.0);
+        // The cap sides each group takes, in cap order; `cap_base` numbers cap triangles.
+        let mut sides: Vec<((u32, u32), u32, bool)> = Vec::with_capacity(2 * caps.len());
+        let mut cap_base = Vec::with_capacity(caps.len() + 1);
+        cap_base.push(0u32);
         for (ci, cap) in caps.iter().enumerate() {
             let face = &self.cx.faces[cap.face as usize];
             for (cell, rev) in [(face.front, false), (face.back, true)] {
-                if !wanted.contains(&(cell, cap.comp)) {
-                    continue;
-                }
-                let g = groups.entry((cell, cap.comp)).or_default();
-                for (ti, t) in cap.tris.iter().enumerate() {
-                    let v = if rev { [t[0], t[2], t[1]] } else { *t };
-                    g.push((Src::Cap(ci as u32, ti as u32, rev), v));
+                if groups
+                    .binary_search_by_key(&(cell, cap.comp), |g| g.0)
+                    .is_ok()
+                {
+                    sides.push(((cell, cap.comp), ci as u32, rev));
                 }
             }
+            cap_base.push(cap_base[ci] + cap.tris.len() as u32);
         }
+        sides.sort_by_key(|s| s.0);
+        let cap_tris = *cap_base.last().unwrap_or(&0) as usize;
+        // Fragment of every cap triangle, per side, for the bonds.
+        let mut owner = [vec![u32::MAX; cap_tris], vec![u32::MAX; cap_tris]];
         let mut fragments = Vec::new();
-        // (cap, triangle, reversed) → fragment, for the bonds.
-        let mut cap_owner: FxMap<(u32, u32, bool), u32> = FxMap::default();
-        let mut cells_touched = std::collections::BTreeSet::new();
         let np = self.pool.pos.len();
         let mut scratch = Scratch {
             parent: vec![0; np],
             stamp: vec![0; np],
+            piece: vec![0; np],
             out_idx: vec![0; np],
             out_stamp: vec![0; np],
             out_variant: vec![0; np],
+            orig_stamp: vec![0; self.mesh.positions.len()],
+            orig_idx: vec![0; self.mesh.positions.len()],
             serial: 0,
         };
-        for ((cell, _comp), tris) in &groups {
+        let mut tris: Vec<(Src, [u32; 3])> = Vec::new();
+        let mut piece_of: Vec<u32> = Vec::new();
+        let mut members: Vec<u32> = Vec::new();
+        let mut piece_start: Vec<u32> = Vec::new();
+        let mut next_side = 0;
+        for &((cell, comp), (r0, r1)) in &groups {
+            tris.clear();
+            for &si in &order[r0 as usize..r1 as usize] {
+                tris.push((Src::Surf(si), self.surf[si as usize].v));
+            }
+            while next_side < sides.len() && sides[next_side].0 < (cell, comp) {
+                next_side += 1;
+            }
+            while next_side < sides.len() && sides[next_side].0 == (cell, comp) {
+                let (_, ci, rev) = sides[next_side];
+                for (ti, t) in caps[ci as usize].tris.iter().enumerate() {
+                    let v = if rev { [t[0], t[2], t[1]] } else { *t };
+                    tris.push((Src::Cap(ci, ti as u32, rev), v));
+                }
+                next_side += 1;
+            }
             // Pieces: triangles connected through shared vertices (union–find on pool ids).
             scratch.serial += 1;
             let g = scratch.serial;
-            for (_, v) in tris {
+            for (_, v) in &tris {
                 for &x in v {
                     if scratch.stamp[x as usize] != g {
                         scratch.stamp[x as usize] = g;
@@ -83,58 +154,102 @@ impl Cut<'_> {
                     }
                 }
             }
-            let mut roots: Vec<u32> = Vec::new();
-            let mut members: Vec<Vec<usize>> = Vec::new();
-            for (i, (_, v)) in tris.iter().enumerate() {
-                let r = find(&mut scratch.parent, v[0]);
-                let k = match roots.iter().position(|&x| x == r) {
-                    Some(k) => k,
-                    None => {
-                        roots.push(r);
-                        members.push(Vec::new());
-                        roots.len() - 1
-                    }
-                };
-                members[k].push(i);
+            // Pieces numbered by first triangle; `stamp` now marks roots seen (serial g + 1
+            // is unused by any other vertex until the next group).
+            scratch.serial += 1;
+            let seen = scratch.serial;
+            piece_of.clear();
+            let mut pieces = 0u32;
+            for (_, v) in &tris {
+                let r = find(&mut scratch.parent, v[0]) as usize;
+                if scratch.stamp[r] != seen {
+                    scratch.stamp[r] = seen;
+                    scratch.piece[r] = pieces;
+                    pieces += 1;
+                }
+                piece_of.push(scratch.piece[r]);
             }
-            for members in &members {
+            // Triangles by piece (counting sort, stable).
+            piece_start.clear();
+            piece_start.resize(pieces as usize + 1, 0);
+            for &p in &piece_of {
+                piece_start[p as usize + 1] += 1;
+            }
+            for p in 0..pieces as usize {
+                piece_start[p + 1] += piece_start[p];
+            }
+            members.clear();
+            members.resize(tris.len(), 0);
+            {
+                let mut fill = piece_start.clone();
+                for (i, &p) in piece_of.iter().enumerate() {
+                    members[fill[p as usize] as usize] = i as u32;
+                    fill[p as usize] += 1;
+                }
+            }
+            for p in 0..pieces as usize {
+                let members = &members[piece_start[p] as usize..piece_start[p + 1] as usize];
                 let index = fragments.len() as u32;
-                let mesh = self.piece_mesh(tris, members, &caps, &mut scratch);
+                let (mesh, bounds) = self.piece_mesh(&tris, members, &caps, &mut scratch);
+                let mut uncut = true;
                 for &m in members {
-                    if let Src::Cap(c, t, rev) = tris[m].0 {
-                        cap_owner.insert((c, t, rev), index);
+                    if let Src::Cap(c, t, rev) = tris[m as usize].0 {
+                        owner[usize::from(rev)][(cap_base[c as usize] + t) as usize] = index;
+                        uncut = false;
                     }
                 }
-                let uncut = members.iter().all(|&m| matches!(tris[m].0, Src::Surf(_)));
-                let mass = MassProperties::of_mesh(&mesh, self.options.density);
-                let bounds = mesh.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
-                cells_touched.insert(*cell);
-                fragments.push(Fragment { cell: *cell, mesh, mass, bounds, uncut });
+                let mass = MassProperties::of_triangles(
+                    &mesh.positions,
+                    &mesh.indices,
+                    (bounds.0 + bounds.1) * 0.5,
+                    self.options.density,
+                );
+                fragments.push(Fragment {
+                    cell,
+                    mesh,
+                    mass,
+                    bounds,
+                    uncut,
+                });
             }
         }
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
-            eprintln!("  caps {:.2} pieces {:.2}", (tc1 - tc).as_secs_f64() * 1e3, tc1.elapsed().as_secs_f64() * 1e3);
+            eprintln!(
+                "  caps {:.2} pieces {:.2}",
+                (tc1 - tc).as_secs_f64() * 1e3,
+                tc1.elapsed().as_secs_f64() * 1e3
+            );
         }
-        let mut bond_area: BTreeMap<(u32, u32), f64> = BTreeMap::new();
+        // Bond areas, summed per pair in cap-triangle order.
+        let mut shared: Vec<((u32, u32), f64)> = Vec::new();
         for (ci, cap) in caps.iter().enumerate() {
             for (ti, t) in cap.tris.iter().enumerate() {
-                let (Some(&a), Some(&b)) = (
-                    cap_owner.get(&(ci as u32, ti as u32, false)),
-                    cap_owner.get(&(ci as u32, ti as u32, true)),
-                ) else {
-                    continue;
-                };
-                if a == b {
+                let k = (cap_base[ci] as usize) + ti;
+                let (a, b) = (owner[0][k], owner[1][k]);
+                if a == u32::MAX || b == u32::MAX || a == b {
                     continue;
                 }
                 let p = t.map(|v| self.pool.pos[v as usize]);
                 let area = (p[1] - p[0]).cross(p[2] - p[0]).length() * 0.5;
-                *bond_area.entry((a.min(b), a.max(b))).or_default() += area;
+                shared.push(((a.min(b), a.max(b)), area));
             }
         }
-        let bonds = bond_area.into_iter().map(|((a, b), area)| Bond { a, b, area }).collect();
+        shared.sort_by_key(|s| s.0);
+        let mut bonds: Vec<Bond> = Vec::new();
+        for ((a, b), area) in shared {
+            match bonds.last_mut() {
+                Some(last) if (last.a, last.b) == (a, b) => last.area += area,
+                _ => bonds.push(Bond { a, b, area }),
+            }
+        }
+        let mut cells_touched = 0;
+        for (i, f) in fragments.iter().enumerate() {
+            if i == 0 || fragments[i - 1].cell != f.cell {
+                cells_touched += 1;
+            }
+        }
         let stats = FractureStats {
-            cells_touched: cells_touched.len(),
+            cells_touched,
             triangles_whole: self.whole,
             triangles_clipped: self.clipped,
             caps: caps.len(),
@@ -145,16 +260,20 @@ impl Cut<'_> {
         Ok((FragmentSet { fragments, bonds }, stats))
     }
 
+    /// The mesh of one piece and its bounds.
     fn piece_mesh(
         &self,
         tris: &[(Src, [u32; 3])],
-        members: &[usize],
+        members: &[u32],
         caps: &[super::caps::Cap],
         sc: &mut Scratch,
-    ) -> Mesh {
+    ) -> (Mesh, (DVec3, DVec3)) {
         let src = self.mesh;
         let has_normals = src.normals.is_some();
-        let mut out = Mesh { materials: src.materials.clone(), ..Mesh::default() };
+        let mut out = Mesh {
+            materials: src.materials.clone(),
+            ..Mesh::default()
+        };
         out.indices.reserve(members.len());
         out.surfaces.reserve(members.len());
         let expect = members.len() / 2 + 8;
@@ -167,23 +286,54 @@ impl Cut<'_> {
         sc.serial += 1;
         let stamp = sc.serial;
         let uv_scale = self.options.uv_scale;
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        // Planar UV axes of the cap side last seen (a cap's triangles come together).
+        let mut cap_axes: Option<CapSide> = None;
         for &m in members {
-            let (s, v) = tris[m];
+            let (s, v) = tris[m as usize];
             let mut tri = [0u32; 3];
             for k in 0..3 {
                 let pool = v[k];
                 let (variant, attr) = match s {
                     Src::Surf(i) => {
                         let t = &self.surf[i as usize];
-                        let attr = t.attr[k];
+                        let attr = match t.attr {
+                            WHOLE => Attr::Orig(src.indices[t.source as usize][k]),
+                            a => self.surf_attrs[a as usize][k],
+                        };
+                        if let Attr::Orig(o) = attr {
+                            // An original corner: its own output vertex, keyed by the input
+                            // vertex (which fixes the pool vertex too).
+                            let o = o as usize;
+                            tri[k] = if sc.orig_stamp[o] == stamp {
+                                sc.orig_idx[o]
+                            } else {
+                                let pos = self.pool.pos[pool as usize];
+                                out.positions.push(pos);
+                                lo = lo.min(pos);
+                                hi = hi.max(pos);
+                                if has_normals {
+                                    normals.push(interp_normal(src, attr));
+                                }
+                                uvs.push(interp_uv(src, attr));
+                                let id = (out.positions.len() - 1) as u32;
+                                sc.orig_stamp[o] = stamp;
+                                sc.orig_idx[o] = id;
+                                id
+                            };
+                            continue;
+                        }
                         let variant = match attr {
-                            Attr::Orig(o) => u64::from(o),
-                            Attr::Lerp(a, b, _) => (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b)),
-                            Attr::Bary(..) => (2u64 << 62) | u64::from(t.source),
+                            Attr::Lerp(a, b, _) => {
+                                (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b))
+                            }
+                            _ => (2u64 << 62) | u64::from(t.source),
                         };
                         (variant, Some(attr))
                     }
-                    Src::Cap(c, _, rev) => ((3u64 << 62) | (u64::from(c) << 1) | u64::from(rev), None),
+                    Src::Cap(c, _, rev) => {
+                        ((3u64 << 62) | (u64::from(c) << 1) | u64::from(rev), None)
+                    }
                 };
                 let p = pool as usize;
                 let existing = if sc.out_stamp[p] == stamp {
@@ -200,15 +350,36 @@ impl Cut<'_> {
                     None => {
                         let pos = self.pool.pos[p];
                         let (normal, uv) = match (s, attr) {
-                            (Src::Surf(_), Some(attr)) => (interp_normal(src, attr), interp_uv(src, attr)),
+                            (Src::Surf(_), Some(attr)) => {
+                                (interp_normal(src, attr), interp_uv(src, attr))
+                            }
                             (Src::Cap(c, _, rev), _) => {
-                                let cap = &caps[c as usize];
-                                let n = if rev { -cap.normal } else { cap.normal };
-                                (n.as_vec3(), (planar_uv(pos, n) / uv_scale).as_vec2())
+                                let side = match cap_axes {
+                                    Some(side) if side.key == (c, rev) => side,
+                                    _ => {
+                                        let cap = &caps[c as usize];
+                                        let normal = if rev { -cap.normal } else { cap.normal };
+                                        let side = CapSide {
+                                            key: (c, rev),
+                                            normal,
+                                            axes: plane_axes(normal),
+                                        };
+                                        cap_axes = Some(side);
+                                        side
+                                    }
+                                };
+                                let (n, (u, w)) = (side.normal, side.axes);
+                                // `planar_uv(pos, n)` with the axes computed once per cap side.
+                                (
+                                    n.as_vec3(),
+                                    (DVec2::new(pos.dot(u), pos.dot(w)) / uv_scale).as_vec2(),
+                                )
                             }
                             _ => (Vec3::Y, Vec2::ZERO),
                         };
                         out.positions.push(pos);
+                        lo = lo.min(pos);
+                        hi = hi.max(pos);
                         if has_normals {
                             normals.push(normal);
                         }
@@ -236,37 +407,60 @@ impl Cut<'_> {
             out.normals = Some(normals);
         }
         out.uvs = Some(uvs);
-        out
+        (out, (lo, hi))
     }
+}
+
+/// A cap seen from one side: `(cap, reversed)`, its outward normal and UV axes.
+#[derive(Clone, Copy)]
+struct CapSide {
+    key: (u32, bool),
+    normal: DVec3,
+    axes: (DVec3, DVec3),
 }
 
 /// Reusable arrays indexed by pool vertex, valid where their stamp matches.
 struct Scratch {
     parent: Vec<u32>,
     stamp: Vec<u32>,
+    /// Piece of a union–find root.
+    piece: Vec<u32>,
     out_idx: Vec<u32>,
     out_stamp: Vec<u32>,
     out_variant: Vec<u64>,
+    /// Output vertex of an input mesh vertex used with its own attributes.
+    orig_stamp: Vec<u32>,
+    orig_idx: Vec<u32>,
     serial: u32,
 }
 
 fn interp_normal(mesh: &Mesh, attr: Attr) -> Vec3 {
-    let Some(n) = &mesh.normals else { return Vec3::Y };
+    let Some(n) = &mesh.normals else {
+        return Vec3::Y;
+    };
     let v = match attr {
         Attr::Orig(o) => n[o as usize],
         Attr::Lerp(a, b, t) => n[a as usize].lerp(n[b as usize], t as f32),
         Attr::Bary(c, w) => {
-            n[c[0] as usize] * w[0] as f32 + n[c[1] as usize] * w[1] as f32 + n[c[2] as usize] * w[2] as f32
+            n[c[0] as usize] * w[0] as f32
+                + n[c[1] as usize] * w[1] as f32
+                + n[c[2] as usize] * w[2] as f32
         }
     };
     v.normalize_or(Vec3::Y)
 }
 
 fn interp_uv(mesh: &Mesh, attr: Attr) -> Vec2 {
-    let Some(u) = &mesh.uvs else { return Vec2::ZERO };
+    let Some(u) = &mesh.uvs else {
+        return Vec2::ZERO;
+    };
     match attr {
         Attr::Orig(o) => u[o as usize],
         Attr::Lerp(a, b, t) => u[a as usize].lerp(u[b as usize], t as f32),
-        Attr::Bary(c, w) => u[c[0] as usize] * w[0] as f32 + u[c[1] as usize] * w[1] as f32 + u[c[2] as usize] * w[2] as f32,
+        Attr::Bary(c, w) => {
+            u[c[0] as usize] * w[0] as f32
+                + u[c[1] as usize] * w[1] as f32
+                + u[c[2] as usize] * w[2] as f32
+        }
     }
 }

@@ -7,12 +7,11 @@
 //! mesh; with no crossing it is the winding number of the edge's ends, found by walking
 //! complex edges to the bounding box (which is outside) and counting crossings on the way.
 
-use super::cut::{Cut, FxMap};
+use super::cut::{Crossing, Cut, FxMap, Seg};
 use super::triangulate::triangulate;
 use super::FractureError;
 use crate::mesh::plane_axes;
 use glam::{DVec2, DVec3};
-use std::collections::BTreeSet;
 
 /// A cap: triangles over pool vertices, oriented by the front cell's outward normal.
 #[derive(Clone, Debug)]
@@ -33,71 +32,143 @@ pub(crate) struct Caps {
     pub failures: usize,
 }
 
+/// Items grouped by a dense key: a stable sort, so each key keeps insertion order.
+struct Grouped<T> {
+    start: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T: Copy> Grouped<T> {
+    fn new(keys: usize, list: &[(u32, T)]) -> Self {
+        let mut start = vec![0u32; keys + 1];
+        for &(k, _) in list {
+            start[k as usize + 1] += 1;
+        }
+        for k in 0..keys {
+            start[k + 1] += start[k];
+        }
+        let mut sorted = list.to_vec();
+        sorted.sort_by_key(|x| x.0);
+        Grouped {
+            start,
+            items: sorted.into_iter().map(|x| x.1).collect(),
+        }
+    }
+
+    fn get(&self, k: u32) -> &[T] {
+        &self.items[self.start[k as usize] as usize..self.start[k as usize + 1] as usize]
+    }
+}
+
+/// Buffers and caches shared by the caps of one fracture.
+struct CapCtx {
+    segs: Grouped<Seg>,
+    crossings: Grouped<Crossing>,
+    /// Winding number of `(comp, complex vertex)`, filled on demand.
+    winding: FxMap<(u32, u32), i32>,
+    path: Vec<(u32, i32)>,
+    directed: Vec<(u32, u32)>,
+    on: Vec<(f64, u32, i32)>,
+    local: FxMap<u32, u32>,
+}
+
 impl Cut<'_> {
-    /// Winding number of component `comp` at complex vertex `v`.
-    fn winding_at(&self, mut v: u32, comp: u32) -> i32 {
+    /// Winding number of component `comp` at complex vertex `v`: the crossings met walking
+    /// complex edges from the bounding box (outside, 0) to `v`. Memoised for every vertex
+    /// on the way, since the walks of neighbouring vertices share their ends.
+    fn winding_at(&self, ctx: &mut CapCtx, mut v: u32, comp: u32) -> i32 {
+        ctx.path.clear();
         let mut w = 0;
         while let Some((e, next)) = self.cx.to_box[v as usize] {
-            if let Some(list) = self.crossings.get(&e) {
-                let edge = &self.cx.edges[e as usize];
-                // Walking from `next` (box side) to `v`.
-                let dir = if edge.a == next { 1 } else { -1 };
-                w += list.iter().filter(|c| c.comp == comp).map(|c| i32::from(c.delta) * dir).sum::<i32>();
+            if let Some(&known) = ctx.winding.get(&(comp, v)) {
+                w = known;
+                break;
             }
+            let edge = &self.cx.edges[e as usize];
+            // Walking from `next` (box side) to `v`.
+            let dir = if edge.a == next { 1 } else { -1 };
+            let step = ctx
+                .crossings
+                .get(e)
+                .iter()
+                .filter(|c| c.comp == comp)
+                .map(|c| i32::from(c.delta) * dir)
+                .sum::<i32>();
+            ctx.path.push((v, step));
             v = next;
+        }
+        for &(u, step) in ctx.path.iter().rev() {
+            w += step;
+            ctx.winding.insert((comp, u), w);
         }
         w
     }
 
-    /// Builds every cap the fragments need.
-    pub(crate) fn build_caps(&mut self) -> Result<Caps, FractureError> {
-        let mut touched: BTreeSet<(u32, u32)> = BTreeSet::new();
-        for t in &self.surf {
-            touched.insert((t.cell, t.comp));
-        }
-        let mut needed: BTreeSet<(u32, u32)> = BTreeSet::new();
-        for &(c, k) in &touched {
+    /// Builds every cap the fragments need. `touched`: the `(cell, comp)` pairs with a
+    /// surface triangle, ascending.
+    pub(crate) fn build_caps(&mut self, touched: &[(u32, u32)]) -> Result<Caps, FractureError> {
+        let mut ctx = CapCtx {
+            segs: Grouped::new(self.cx.faces.len(), &std::mem::take(&mut self.segs)),
+            crossings: Grouped::new(self.cx.edges.len(), &std::mem::take(&mut self.crossings)),
+            winding: FxMap::default(),
+            path: Vec::new(),
+            directed: Vec::new(),
+            on: Vec::new(),
+            local: FxMap::default(),
+        };
+        // (face, comp) pairs, sorted and deduplicated below.
+        let mut needed: Vec<(u32, u32)> = Vec::new();
+        for &(c, k) in touched {
             for &f in &self.cx.cells[c as usize].faces {
-                needed.insert((f, k));
+                needed.push((f, k));
             }
         }
         // Cells no triangle of a component reaches but that lie inside it.
         let mut lo = vec![[f64::INFINITY; 3]; self.comps];
         let mut hi = vec![[f64::NEG_INFINITY; 3]; self.comps];
-        for (t, tri) in self.topo.triangles.iter().enumerate() {
-            let k = self.comp_of_tri[t] as usize;
-            for &v in tri {
-                let g = self.grid[v as usize];
-                for i in 0..3 {
-                    lo[k][i] = lo[k][i].min(g[i] as f64);
-                    hi[k][i] = hi[k][i].max(g[i] as f64);
+        let mut extend = |k: usize, g: &[i64; 3]| {
+            for i in 0..3 {
+                lo[k][i] = lo[k][i].min(g[i] as f64);
+                hi[k][i] = hi[k][i].max(g[i] as f64);
+            }
+        };
+        if self.comps == 1 {
+            // All welded vertices: an unused one can only widen this prefilter.
+            self.grid.iter().for_each(|g| extend(0, g));
+        } else {
+            for (t, tri) in self.topo.triangles.iter().enumerate() {
+                for &v in tri {
+                    extend(self.comp_of_tri[t] as usize, &self.grid[v as usize]);
                 }
             }
         }
         let mut full_cells = Vec::new();
         for k in 0..self.comps {
             for (c, cell) in self.cx.cells.iter().enumerate() {
-                if !cell.bounded || touched.contains(&(c as u32, k as u32)) {
+                if !cell.bounded || touched.binary_search(&(c as u32, k as u32)).is_ok() {
                     continue;
                 }
                 let overlaps = (0..3).all(|i| cell.lo[i] <= hi[k][i] && cell.hi[i] >= lo[k][i]);
                 if !overlaps {
                     continue;
                 }
-                let Some(&v) = cell.vertices.first() else { continue };
-                if self.winding_at(v, k as u32) > 0 {
+                let Some(&v) = cell.vertices.first() else {
+                    continue;
+                };
+                if self.winding_at(&mut ctx, v, k as u32) > 0 {
                     full_cells.push((c as u32, k as u32));
                     for &f in &cell.faces {
-                        needed.insert((f, k as u32));
+                        needed.push((f, k as u32));
                     }
                 }
             }
         }
+        needed.sort_unstable();
+        needed.dedup();
         let mut caps = Vec::with_capacity(needed.len());
         let (mut fallbacks, mut failures) = (0, 0);
-        let segs = std::mem::take(&mut self.segs);
         for (f, k) in needed {
-            match self.cap(f, k, segs.get(&f).map_or(&[][..], |v| &v[..]))? {
+            match self.cap(&mut ctx, f, k)? {
                 CapOutcome::Cap(cap, fell_back) => {
                     fallbacks += usize::from(fell_back);
                     caps.push(cap);
@@ -106,39 +177,44 @@ impl Cut<'_> {
                 CapOutcome::Inconsistent => failures += 1,
             }
         }
-        self.segs = segs;
-        Ok(Caps { caps, full_cells, fallbacks, failures })
+        Ok(Caps {
+            caps,
+            full_cells,
+            fallbacks,
+            failures,
+        })
     }
 
-    fn cap(&mut self, f: u32, comp: u32, segs: &[super::cut::Seg]) -> Result<CapOutcome, FractureError> {
-        let face = self.cx.faces[f as usize].clone();
-        let mut directed: Vec<(u32, u32)> = Vec::new();
-        for s in segs.iter().filter(|s| s.comp == comp) {
+    fn cap(&mut self, ctx: &mut CapCtx, f: u32, comp: u32) -> Result<CapOutcome, FractureError> {
+        let cx = self.cx;
+        let face = &cx.faces[f as usize];
+        let mut directed = std::mem::take(&mut ctx.directed);
+        let mut on = std::mem::take(&mut ctx.on);
+        directed.clear();
+        for s in ctx.segs.get(f).iter().filter(|s| s.comp == comp) {
             directed.push((s.to, s.from));
         }
         let n = face.cycle.len();
         for i in 0..n {
             let (u, v, e) = (face.cycle[i], face.cycle[(i + 1) % n], face.edges[i]);
-            let edge = &self.cx.edges[e as usize];
+            let edge = &cx.edges[e as usize];
             let dir: i32 = if edge.a == u { 1 } else { -1 };
             let pu = self.corner_vertex(u);
             let pv = self.corner_vertex(v);
             let (a, b) = (self.pool.pos[pu as usize], self.pool.pos[pv as usize]);
-            let mut on: Vec<(f64, u32, i32)> = self
-                .crossings
-                .get(&e)
-                .map(|list| {
-                    list.iter()
-                        .filter(|c| c.comp == comp)
-                        .map(|c| {
-                            let t = (self.pool.pos[c.pool as usize] - a).dot(b - a);
-                            (t, c.pool, i32::from(c.delta) * dir)
-                        })
-                        .collect()
-                })
-                .unwrap_or_default();
+            on.clear();
+            on.extend(
+                ctx.crossings
+                    .get(e)
+                    .iter()
+                    .filter(|c| c.comp == comp)
+                    .map(|c| {
+                        let t = (self.pool.pos[c.pool as usize] - a).dot(b - a);
+                        (t, c.pool, i32::from(c.delta) * dir)
+                    }),
+            );
             let mut w = if on.is_empty() {
-                self.winding_at(u, comp)
+                self.winding_at(ctx, u, comp)
             } else {
                 on.sort_by(|x, y| x.0.total_cmp(&y.0));
                 let mut s = 0;
@@ -161,20 +237,33 @@ impl Cut<'_> {
                 directed.push((prev, pv));
             }
         }
-        if directed.is_empty() {
+        let loops = if directed.is_empty() {
+            None
+        } else {
+            Some(chain_loops(&directed))
+        };
+        ctx.directed = directed;
+        ctx.on = on;
+        let Some(loops) = loops else {
             return Ok(CapOutcome::Empty);
-        }
-        let Some(loops) = chain_loops(&directed) else { return Ok(CapOutcome::Inconsistent) };
+        };
+        let Some(loops) = loops else {
+            return Ok(CapOutcome::Inconsistent);
+        };
         // Project on the front's outward plane.
-        let plane = &self.cx.planes[face.plane as usize];
+        let plane = &cx.planes[face.plane as usize];
         let nf = plane.normal_f64();
-        let mut normal = self.placement.direction_to_world(DVec3::new(nf[0], nf[1], nf[2])).normalize();
+        let mut normal = self
+            .placement
+            .direction_to_world(DVec3::new(nf[0], nf[1], nf[2]))
+            .normalize();
         if face.front_flip {
             normal = -normal;
         }
         let (ax, ay) = plane_axes(normal);
         let mut verts: Vec<u32> = Vec::new();
-        let mut local: FxMap<u32, u32> = FxMap::default();
+        let local = &mut ctx.local;
+        local.clear();
         let mut idx_loops = Vec::with_capacity(loops.len());
         for lp in &loops {
             let mut il = Vec::with_capacity(lp.len());
@@ -187,7 +276,11 @@ impl Cut<'_> {
             }
             idx_loops.push(il);
         }
-        let origin = verts.iter().map(|&p| self.pool.pos[p as usize]).sum::<DVec3>() / verts.len() as f64;
+        let origin = verts
+            .iter()
+            .map(|&p| self.pool.pos[p as usize])
+            .sum::<DVec3>()
+            / verts.len() as f64;
         let pts: Vec<DVec2> = verts
             .iter()
             .map(|&p| {
@@ -197,8 +290,19 @@ impl Cut<'_> {
             .collect();
         let mut tris = Vec::new();
         let fell_back = triangulate(&pts, &idx_loops, &mut tris);
-        let tris = tris.into_iter().map(|t| t.map(|i| verts[i as usize])).collect();
-        Ok(CapOutcome::Cap(Cap { face: f, comp, tris, normal }, fell_back))
+        let tris = tris
+            .into_iter()
+            .map(|t| t.map(|i| verts[i as usize]))
+            .collect();
+        Ok(CapOutcome::Cap(
+            Cap {
+                face: f,
+                comp,
+                tris,
+                normal,
+            },
+            fell_back,
+        ))
     }
 }
 
@@ -210,17 +314,20 @@ enum CapOutcome {
 
 /// Splits a balanced set of directed edges into closed loops. `None` when some vertex has
 /// more edges out than in (the boundary is not a cycle).
+///
+/// Each step takes the lowest-numbered unused edge out of the current vertex; edges are
+/// found through a list sorted by origin (stable, so ties keep edge order).
 fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
-    let mut out: FxMap<u32, Vec<usize>> = FxMap::default();
-    let mut balance: FxMap<u32, i32> = FxMap::default();
-    for (i, &(a, b)) in edges.iter().enumerate() {
-        out.entry(a).or_default().push(i);
-        *balance.entry(a).or_default() += 1;
-        *balance.entry(b).or_default() -= 1;
-    }
-    if balance.values().any(|&b| b != 0) {
+    // Balanced: the origins and the ends are the same multiset.
+    let mut from: Vec<u32> = edges.iter().map(|e| e.0).collect();
+    let mut to: Vec<u32> = edges.iter().map(|e| e.1).collect();
+    from.sort_unstable();
+    to.sort_unstable();
+    if from != to {
         return None;
     }
+    let mut by_from: Vec<u32> = (0..edges.len() as u32).collect();
+    by_from.sort_by_key(|&i| edges[i as usize].0);
     let mut used = vec![false; edges.len()];
     let mut loops = Vec::new();
     for start in 0..edges.len() {
@@ -233,7 +340,12 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
             used[e] = true;
             lp.push(edges[e].0);
             let next = edges[e].1;
-            let cand = out.get(&next)?.iter().copied().find(|&i| !used[i]);
+            let first = by_from.partition_point(|&i| edges[i as usize].0 < next);
+            let cand = by_from[first..]
+                .iter()
+                .take_while(|&&i| edges[i as usize].0 == next)
+                .map(|&i| i as usize)
+                .find(|&i| !used[i]);
             match cand {
                 Some(i) => e = i,
                 None => break,
@@ -241,10 +353,8 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
         }
         if lp.len() >= 3 {
             loops.push(lp);
-        } else if lp.len() == 2 {
-            // A back-and-forth pair encloses nothing.
-            continue;
         }
+        // A back-and-forth pair encloses nothing.
     }
     Some(loops)
 }

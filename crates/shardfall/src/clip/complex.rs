@@ -119,13 +119,17 @@ pub(crate) fn fingerprint(pattern: &Pattern) -> u64 {
         h = h.wrapping_mul(0x1000_0000_01b3);
     };
     mix(pattern.cells.len() as u64);
-    mix(pattern.grain.map_or(0, |g| g.x.to_bits() ^ g.y.to_bits().rotate_left(7) ^ g.z.to_bits().rotate_left(13)));
+    mix(pattern.grain.map_or(0, |g| {
+        g.x.to_bits() ^ g.y.to_bits().rotate_left(7) ^ g.z.to_bits().rotate_left(13)
+    }));
     for c in &pattern.cells {
         for v in [c.site.x, c.site.y, c.site.z] {
             mix(v.to_bits());
         }
         for p in &c.planes {
-            for v in [p.point.x, p.point.y, p.point.z, p.normal.x, p.normal.y, p.normal.z] {
+            for v in [
+                p.point.x, p.point.y, p.point.z, p.normal.x, p.normal.y, p.normal.z,
+            ] {
                 mix(v.to_bits());
             }
             mix(p.neighbor as u64);
@@ -145,20 +149,30 @@ fn exact_plane(pattern: &Pattern, i: usize, k: usize) -> Result<IPlane, Fracture
     if pl.neighbor >= 0 {
         let j = pl.neighbor as usize;
         let other = pattern.cells.get(j).ok_or_else(|| {
-            FractureError::DegeneratePattern(format!("cell {i} plane {k}: neighbour {j} out of range"))
+            FractureError::DegeneratePattern(format!(
+                "cell {i} plane {k}: neighbour {j} out of range"
+            ))
         })?;
         let project = |s: glam::DVec3| match pattern.grain {
             Some(_) => [snap(s.x), snap(s.y), 0],
             None => [snap(s.x), snap(s.y), snap(s.z)],
         };
         let (si, sj) = (project(cell.site), project(other.site));
-        let n = [2 * (sj[0] - si[0]), 2 * (sj[1] - si[1]), 2 * (sj[2] - si[2])];
+        let n = [
+            2 * (sj[0] - si[0]),
+            2 * (sj[1] - si[1]),
+            2 * (sj[2] - si[2]),
+        ];
         if n == [0, 0, 0] {
             return Err(FractureError::DegeneratePattern(format!(
                 "cells {i} and {j} have the same site on the grid"
             )));
         }
-        let sq = |s: [i64; 3]| s.iter().map(|&c| i128::from(c) * i128::from(c)).sum::<i128>();
+        let sq = |s: [i64; 3]| {
+            s.iter()
+                .map(|&c| i128::from(c) * i128::from(c))
+                .sum::<i128>()
+        };
         let d = sq(si) - sq(sj);
         // The stored normal must agree with the bisector (the pattern's contract).
         let nf = glam::DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64).normalize();
@@ -175,10 +189,14 @@ fn exact_plane(pattern: &Pattern, i: usize, k: usize) -> Result<IPlane, Fracture
             (pl.normal.z * NORMAL_GRID).round() as i64,
         ];
         if n == [0, 0, 0] {
-            return Err(FractureError::DegeneratePattern(format!("cell {i} plane {k} has no normal")));
+            return Err(FractureError::DegeneratePattern(format!(
+                "cell {i} plane {k} has no normal"
+            )));
         }
         let p = [snap(pl.point.x), snap(pl.point.y), snap(pl.point.z)];
-        let d = -(0..3).map(|c| i128::from(n[c]) * i128::from(p[c])).sum::<i128>();
+        let d = -(0..3)
+            .map(|c| i128::from(n[c]) * i128::from(p[c]))
+            .sum::<i128>();
         Ok(IPlane { n, d })
     }
 }
@@ -202,17 +220,31 @@ struct PVert {
 impl PVert {
     fn new(planes: &[IPlane], def: [u32; 3], set: Vec<u32>) -> PVert {
         let (pos, err) = vertex_with_error(planes, def);
-        PVert { def, planes: set, alive: true, pos, err }
+        PVert {
+            def,
+            planes: set,
+            alive: true,
+            pos,
+            err,
+        }
     }
 }
 
 /// Cramer's rule in f64 with a bound: the denominator is exact (an i128 determinant), each
 /// numerator carries `det3_f64`'s bound.
 fn vertex_with_error(planes: &[IPlane], def: [u32; 3]) -> ([f64; 3], [f64; 3]) {
-    let (a, b, c) = (&planes[def[0] as usize], &planes[def[1] as usize], &planes[def[2] as usize]);
+    let (a, b, c) = (
+        &planes[def[0] as usize],
+        &planes[def[1] as usize],
+        &planes[def[2] as usize],
+    );
     let n = [a.normal_f64(), b.normal_f64(), c.normal_f64()];
     let d = [-(a.d as f64), -(b.d as f64), -(c.d as f64)];
-    let (x, y, z) = (a.n.map(i128::from), b.n.map(i128::from), c.n.map(i128::from));
+    let (x, y, z) = (
+        a.n.map(i128::from),
+        b.n.map(i128::from),
+        c.n.map(i128::from),
+    );
     let den = x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
         + x[2] * (y[0] * z[1] - y[1] * z[0]);
     if den == 0 {
@@ -335,21 +367,33 @@ impl Builder<'_> {
                         Some(&w) => w,
                         None => {
                             let (pu, pv) = (&poly.verts[u as usize], &poly.verts[v as usize]);
-                            let mut common: Vec<u32> =
-                                pu.planes.iter().copied().filter(|p| pv.planes.contains(p)).collect();
+                            let mut common: Vec<u32> = pu
+                                .planes
+                                .iter()
+                                .copied()
+                                .filter(|p| pv.planes.contains(p))
+                                .collect();
                             common.sort_unstable();
                             let other = common
                                 .iter()
                                 .copied()
-                                .find(|&p| p != face.plane && self.independent(face.plane, p, plane))
+                                .find(|&p| {
+                                    p != face.plane && self.independent(face.plane, p, plane)
+                                })
                                 .ok_or_else(|| {
-                                    FractureError::Internal("polytope edge without a second plane".into())
+                                    FractureError::Internal(
+                                        "polytope edge without a second plane".into(),
+                                    )
                                 })?;
                             let mut planes = common.clone();
                             planes.push(plane);
                             planes.sort_unstable();
                             planes.dedup();
-                            poly.verts.push(PVert::new(self.planes, [face.plane, other, plane], planes));
+                            poly.verts.push(PVert::new(
+                                self.planes,
+                                [face.plane, other, plane],
+                                planes,
+                            ));
                             sides.push(0);
                             let w = (poly.verts.len() - 1) as u32;
                             cut.insert(key, w);
@@ -370,7 +414,11 @@ impl Builder<'_> {
                     chords.push((out[(k + 1) % m], out[k]));
                 }
             }
-            new_faces.push(PFace { plane: face.plane, flip: face.flip, cycle: out });
+            new_faces.push(PFace {
+                plane: face.plane,
+                flip: face.flip,
+                cycle: out,
+            });
         }
         for (i, s) in sides.iter().enumerate() {
             if *s > 0 {
@@ -384,9 +432,9 @@ impl Builder<'_> {
             let mut cycle = vec![start];
             let mut cur = start;
             for _ in 0..chords.len() {
-                let nx = *next
-                    .get(&cur)
-                    .ok_or_else(|| FractureError::Internal("open chord chain in cell clip".into()))?;
+                let nx = *next.get(&cur).ok_or_else(|| {
+                    FractureError::Internal("open chord chain in cell clip".into())
+                })?;
                 if nx == start {
                     break;
                 }
@@ -402,7 +450,11 @@ impl Builder<'_> {
     }
 
     fn independent(&self, a: u32, b: u32, c: u32) -> bool {
-        let (x, y, z) = (self.planes[a as usize].n, self.planes[b as usize].n, self.planes[c as usize].n);
+        let (x, y, z) = (
+            self.planes[a as usize].n,
+            self.planes[b as usize].n,
+            self.planes[c as usize].n,
+        );
         let (x, y, z) = (x.map(i128::from), y.map(i128::from), z.map(i128::from));
         let det = x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
             + x[2] * (y[0] * z[1] - y[1] * z[0]);
@@ -424,12 +476,36 @@ fn box_poly(planes_table: &[IPlane], box_ids: [u32; 6]) -> Poly {
     }
     // Faces counter-clockwise seen from outside. Vertex index bits: x=1, y=2, z=4.
     let faces = vec![
-        PFace { plane: px, flip: false, cycle: vec![1, 3, 7, 5] },
-        PFace { plane: nx, flip: true, cycle: vec![0, 4, 6, 2] },
-        PFace { plane: py, flip: false, cycle: vec![2, 6, 7, 3] },
-        PFace { plane: ny, flip: true, cycle: vec![0, 1, 5, 4] },
-        PFace { plane: pz, flip: false, cycle: vec![4, 5, 7, 6] },
-        PFace { plane: nz, flip: true, cycle: vec![0, 2, 3, 1] },
+        PFace {
+            plane: px,
+            flip: false,
+            cycle: vec![1, 3, 7, 5],
+        },
+        PFace {
+            plane: nx,
+            flip: true,
+            cycle: vec![0, 4, 6, 2],
+        },
+        PFace {
+            plane: py,
+            flip: false,
+            cycle: vec![2, 6, 7, 3],
+        },
+        PFace {
+            plane: ny,
+            flip: true,
+            cycle: vec![0, 1, 5, 4],
+        },
+        PFace {
+            plane: pz,
+            flip: false,
+            cycle: vec![4, 5, 7, 6],
+        },
+        PFace {
+            plane: nz,
+            flip: true,
+            cycle: vec![0, 2, 3, 1],
+        },
     ];
     Poly { verts, faces }
 }
@@ -438,25 +514,39 @@ impl Complex {
     /// Builds the complex of a pattern.
     pub(crate) fn build(pattern: &Pattern) -> Result<Complex, FractureError> {
         if pattern.cells.is_empty() {
-            return Err(FractureError::DegeneratePattern("pattern has no cells".into()));
+            return Err(FractureError::DegeneratePattern(
+                "pattern has no cells".into(),
+            ));
         }
         let mut planes: Vec<IPlane> = Vec::new();
         let mut is_box = Vec::new();
         let mut index: HashMap<IPlane, u32> = HashMap::new();
-        let mut intern = |p: IPlane, boxed: bool, planes: &mut Vec<IPlane>, is_box: &mut Vec<bool>| {
-            let (c, flip) = p.canonical();
-            let id = *index.entry(c).or_insert_with(|| {
-                planes.push(c);
-                is_box.push(boxed);
-                (planes.len() - 1) as u32
-            });
-            (id, flip)
-        };
+        let mut intern =
+            |p: IPlane, boxed: bool, planes: &mut Vec<IPlane>, is_box: &mut Vec<bool>| {
+                let (c, flip) = p.canonical();
+                let id = *index.entry(c).or_insert_with(|| {
+                    planes.push(c);
+                    is_box.push(boxed);
+                    (planes.len() - 1) as u32
+                });
+                (id, flip)
+            };
         let mut box_ids = [0u32; 6];
-        for (k, (axis, sign)) in [(0, 1i64), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)].into_iter().enumerate() {
+        for (k, (axis, sign)) in [(0, 1i64), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)]
+            .into_iter()
+            .enumerate()
+        {
             let mut n = [0i64; 3];
             n[axis] = sign;
-            let (id, _) = intern(IPlane { n, d: -i128::from(BOX) }, true, &mut planes, &mut is_box);
+            let (id, _) = intern(
+                IPlane {
+                    n,
+                    d: -i128::from(BOX),
+                },
+                true,
+                &mut planes,
+                &mut is_box,
+            );
             box_ids[k] = id;
         }
         let mut cells: Vec<CellInfo> = Vec::with_capacity(pattern.cells.len());
@@ -466,10 +556,17 @@ impl Complex {
                 let p = exact_plane(pattern, i, k)?;
                 let (id, flip) = intern(p, false, &mut planes, &mut is_box);
                 if !cps.iter().any(|c: &CellPlane| c.plane == id) {
-                    cps.push(CellPlane { plane: id, flip, neighbor: cell.planes[k].neighbor });
+                    cps.push(CellPlane {
+                        plane: id,
+                        flip,
+                        neighbor: cell.planes[k].neighbor,
+                    });
                 }
             }
-            cells.push(CellInfo { planes: cps, ..CellInfo::default() });
+            cells.push(CellInfo {
+                planes: cps,
+                ..CellInfo::default()
+            });
         }
         let mut plane_cells: Vec<Vec<(u32, bool)>> = vec![Vec::new(); planes.len()];
         for (i, c) in cells.iter().enumerate() {
@@ -484,7 +581,9 @@ impl Complex {
             let mut poly = box_poly(&planes, box_ids);
             for cp in &c.planes {
                 if !builder.clip(&mut poly, cp.plane, cp.flip)? {
-                    return Err(FractureError::DegeneratePattern(format!("cell {i} is empty on the grid")));
+                    return Err(FractureError::DegeneratePattern(format!(
+                        "cell {i} is empty on the grid"
+                    )));
                 }
             }
             // Complete every vertex's plane set against all of the cell's planes.
@@ -498,7 +597,10 @@ impl Complex {
             }
             polys.push(poly);
         }
-        let planes_f64 = planes.iter().map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, p.d as f64]).collect();
+        let planes_f64 = planes
+            .iter()
+            .map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, p.d as f64])
+            .collect();
         let mut cx = Complex {
             planes: planes.clone(),
             planes_f64,
@@ -583,15 +685,28 @@ impl Complex {
         cells_at.sort_unstable();
         planes_at.sort_unstable();
         planes_at.dedup();
-        let boxes: Vec<u32> = planes_at.iter().copied().filter(|&p| self.is_box[p as usize]).collect();
+        let boxes: Vec<u32> = planes_at
+            .iter()
+            .copied()
+            .filter(|&p| self.is_box[p as usize])
+            .collect();
         let key = (cells_at.clone(), boxes.clone());
         let id = match by_key.get(&key) {
             Some(&id) => id,
             None => {
                 let p = &self.planes;
-                let pos = plane_vertex_f64(&p[def[0] as usize], &p[def[1] as usize], &p[def[2] as usize])
-                    .ok_or_else(|| FractureError::Internal("vertex planes do not meet".into()))?;
-                self.vertices.push(CVertex { pos, def, planes: planes_at, on_box: !boxes.is_empty() });
+                let pos = plane_vertex_f64(
+                    &p[def[0] as usize],
+                    &p[def[1] as usize],
+                    &p[def[2] as usize],
+                )
+                .ok_or_else(|| FractureError::Internal("vertex planes do not meet".into()))?;
+                self.vertices.push(CVertex {
+                    pos,
+                    def,
+                    planes: planes_at,
+                    on_box: !boxes.is_empty(),
+                });
                 incident.push(Vec::new());
                 let id = (self.vertices.len() - 1) as u32;
                 for &c in &cells_at {
@@ -619,9 +734,11 @@ impl Complex {
             let mut bounded = true;
             for v in poly.verts.iter().filter(|v| v.alive) {
                 let p = &self.planes;
-                if let Some(pos) =
-                    plane_vertex_f64(&p[v.def[0] as usize], &p[v.def[1] as usize], &p[v.def[2] as usize])
-                {
+                if let Some(pos) = plane_vertex_f64(
+                    &p[v.def[0] as usize],
+                    &p[v.def[1] as usize],
+                    &p[v.def[2] as usize],
+                ) {
                     for k in 0..3 {
                         lo[k] = lo[k].min(pos[k]);
                         hi[k] = hi[k].max(pos[k]);
@@ -649,7 +766,11 @@ impl Complex {
                         continue;
                     }
                     // Clip the face polygon by the other cell's planes (2D clipping).
-                    let mut verts: Vec<PVert> = face.cycle.iter().map(|&k| poly.verts[k as usize].clone()).collect();
+                    let mut verts: Vec<PVert> = face
+                        .cycle
+                        .iter()
+                        .map(|&k| poly.verts[k as usize].clone())
+                        .collect();
                     let mut ok = true;
                     for cp in &self.cells[d as usize].planes.clone() {
                         if cp.plane == face.plane {
@@ -670,7 +791,8 @@ impl Complex {
         for (plane, front, back, flip, verts) in raw_faces {
             let mut cycle = Vec::with_capacity(verts.len());
             for v in &verts {
-                let id = self.intern_vertex(builder, v, front, &mut by_key, &mut memo, &mut incident)?;
+                let id =
+                    self.intern_vertex(builder, v, front, &mut by_key, &mut memo, &mut incident)?;
                 if cycle.last() != Some(&id) {
                     cycle.push(id);
                 }
@@ -681,7 +803,14 @@ impl Complex {
             if cycle.len() < 3 {
                 continue;
             }
-            self.faces.push(CFace { plane, front, back, front_flip: flip, cycle, edges: Vec::new() });
+            self.faces.push(CFace {
+                plane,
+                front,
+                back,
+                front_flip: flip,
+                cycle,
+                edges: Vec::new(),
+            });
         }
         for c in &mut self.cells {
             c.vertices.sort_unstable();
@@ -728,7 +857,10 @@ impl Complex {
                 let mut on: Vec<(f64, u32)> = extra
                     .iter()
                     .copied()
-                    .filter(|w| line.iter().all(|p| self.vertices[*w as usize].planes.binary_search(p).is_ok()))
+                    .filter(|w| {
+                        line.iter()
+                            .all(|p| self.vertices[*w as usize].planes.binary_search(p).is_ok())
+                    })
                     .map(|w| {
                         let pw = self.vertices[w as usize].pos;
                         let t = (0..3).map(|i| (pw[i] - pu[i]) * dir[i]).sum::<f64>() / len2;
@@ -756,11 +888,21 @@ impl Complex {
                     None => {
                         let (a, b) = key;
                         let (va, vb) = (&self.vertices[a as usize], &self.vertices[b as usize]);
-                        let line: Vec<u32> =
-                            va.planes.iter().copied().filter(|p| vb.planes.binary_search(p).is_ok()).collect();
+                        let line: Vec<u32> = va
+                            .planes
+                            .iter()
+                            .copied()
+                            .filter(|p| vb.planes.binary_search(p).is_ok())
+                            .collect();
                         let cap_a = self.edge_cap(builder, a, b, &line)?;
                         let cap_b = self.edge_cap(builder, b, a, &line)?;
-                        self.edges.push(CEdge { a, b, line: line.clone(), cap_a, cap_b });
+                        self.edges.push(CEdge {
+                            a,
+                            b,
+                            line: line.clone(),
+                            cap_a,
+                            cap_b,
+                        });
                         let id = (self.edges.len() - 1) as u32;
                         for i in 0..line.len() {
                             for j in i + 1..line.len() {
@@ -779,7 +921,13 @@ impl Complex {
     }
 
     /// A plane through `a` that does not contain the edge's line, and the side of `b` on it.
-    fn edge_cap(&self, builder: &Builder, a: u32, b: u32, line: &[u32]) -> Result<(u32, i8), FractureError> {
+    fn edge_cap(
+        &self,
+        builder: &Builder,
+        a: u32,
+        b: u32,
+        line: &[u32],
+    ) -> Result<(u32, i8), FractureError> {
         let vb = &self.vertices[b as usize];
         let pv = PVert::new(&self.planes, vb.def, vb.planes.clone());
         for &p in &self.vertices[a as usize].planes {
@@ -821,11 +969,15 @@ impl Complex {
                 for &(f, _) in &self.cells[c].plane_faces[k].faces {
                     for &e in &self.faces[f as usize].edges {
                         let line = &self.edges[e as usize].line;
-                        if line.iter().any(|p| own.contains(p) && *p != self.cells[c].planes[k].plane) {
+                        if line
+                            .iter()
+                            .any(|p| own.contains(p) && *p != self.cells[c].planes[k].plane)
+                        {
                             continue;
                         }
                         for &p in line {
-                            if !own.contains(&p) && !self.is_box[p as usize] && !splits.contains(&p) {
+                            if !own.contains(&p) && !self.is_box[p as usize] && !splits.contains(&p)
+                            {
                                 splits.push(p);
                             }
                         }
@@ -838,15 +990,16 @@ impl Complex {
                     let cyc = &self.faces[f as usize].cycle;
                     let mut centre = [0.0; 3];
                     for &v in cyc {
-                        for i in 0..3 {
-                            centre[i] += self.vertices[v as usize].pos[i] / cyc.len() as f64;
+                        for (c, p) in centre.iter_mut().zip(self.vertices[v as usize].pos) {
+                            *c += p / cyc.len() as f64;
                         }
                     }
                     let signs = splits
                         .iter()
                         .map(|&p| {
                             let pl = &self.planes[p as usize];
-                            let val = (0..3).map(|i| pl.n[i] as f64 * centre[i]).sum::<f64>() + pl.d as f64;
+                            let val = (0..3).map(|i| pl.n[i] as f64 * centre[i]).sum::<f64>()
+                                + pl.d as f64;
                             if val > 0.0 {
                                 1
                             } else {
@@ -890,7 +1043,6 @@ impl Complex {
         }
         self.to_box = to_box;
     }
-
 }
 
 /// Clips a convex polygon lying on plane `on` by `σ·P ≤ 0`, exactly.
@@ -901,7 +1053,10 @@ fn clip_polygon(
     plane: u32,
     flip: bool,
 ) -> Result<Vec<PVert>, FractureError> {
-    let sides: Vec<i8> = verts.iter().map(|v| builder.side(v, plane, flip)).collect::<Result<_, _>>()?;
+    let sides: Vec<i8> = verts
+        .iter()
+        .map(|v| builder.side(v, plane, flip))
+        .collect::<Result<_, _>>()?;
     if sides.iter().all(|&s| s <= 0) {
         let mut out = verts.to_vec();
         for (v, s) in out.iter_mut().zip(&sides) {
@@ -926,12 +1081,19 @@ fn clip_polygon(
             out.push(u2);
         }
         if (su < 0 && sv > 0) || (su > 0 && sv < 0) {
-            let common: Vec<u32> = u.planes.iter().copied().filter(|p| v.planes.contains(p)).collect();
+            let common: Vec<u32> = u
+                .planes
+                .iter()
+                .copied()
+                .filter(|p| v.planes.contains(p))
+                .collect();
             let other = common
                 .iter()
                 .copied()
                 .find(|&p| p != on && builder.independent(on, p, plane))
-                .ok_or_else(|| FractureError::Internal("face edge without a second plane".into()))?;
+                .ok_or_else(|| {
+                    FractureError::Internal("face edge without a second plane".into())
+                })?;
             let mut planes = common;
             planes.push(plane);
             planes.sort_unstable();
@@ -958,13 +1120,23 @@ mod tests {
         // and every plane through it is recorded.
         let p = &cx.planes;
         for (i, v) in cx.vertices.iter().enumerate() {
-            let at = |s: usize| sign_plane_vertex(&p[v.def[0] as usize], &p[v.def[1] as usize], &p[v.def[2] as usize], &p[s]);
+            let at = |s: usize| {
+                sign_plane_vertex(
+                    &p[v.def[0] as usize],
+                    &p[v.def[1] as usize],
+                    &p[v.def[2] as usize],
+                    &p[s],
+                )
+            };
             for &q in &v.planes {
                 assert_eq!(at(q as usize), Some(0), "vertex {i} {v:?} not on plane {q}");
             }
             for q in 0..p.len() {
                 if at(q) == Some(0) {
-                    assert!(v.planes.contains(&(q as u32)), "vertex {i} {v:?} on plane {q} not recorded");
+                    assert!(
+                        v.planes.contains(&(q as u32)),
+                        "vertex {i} {v:?} on plane {q} not recorded"
+                    );
                 }
             }
         }

@@ -10,7 +10,8 @@ use super::complex::{Complex, GRID};
 use super::FractureError;
 use super::FractureOptions;
 use crate::math::exact::{
-    sign_det_pq1, sign_edge_point, sign_tri_point, sign_vertex, tri_point_barycentric, Coord, IPlane,
+    sign_det_pq1, sign_edge_point, sign_tri_point, sign_vertex, to_f64, tri_point_barycentric,
+    Coord, IPlane,
 };
 use crate::mesh::{Mesh, Topology};
 use crate::placement::Placement;
@@ -38,7 +39,7 @@ impl Hasher for FxHasher {
         self.write_u64(u64::from(i));
     }
     fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7cc1_b727_220a_95);
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x517c_c1b7_2722_0a95);
     }
     fn write_usize(&mut self, i: usize) {
         self.write_u64(i as u64);
@@ -59,11 +60,9 @@ impl Hasher for FxHasher {
 
 pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 
-/// The symbolic origin of a vertex.
+/// The symbolic origin of a new vertex (a welded mesh vertex `w` is pool vertex `w`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum Key {
-    /// A welded mesh vertex.
-    Vertex(u32),
     /// Welded mesh edge `(a < b)` × plane.
     Edge(u32, u32, u32),
     /// Triangle × complex edge.
@@ -75,30 +74,29 @@ pub(crate) enum Key {
 /// Canonical vertices and their world positions.
 #[derive(Default)]
 pub(crate) struct Pool {
+    /// New vertices, after the welded ones.
     map: FxMap<Key, u32>,
-    /// Welded mesh vertices are looked up directly.
-    vertex: Vec<u32>,
     pub pos: Vec<DVec3>,
 }
 
 impl Pool {
-    pub fn with_vertices(n: usize) -> Self {
-        Pool { map: FxMap::default(), vertex: vec![u32::MAX; n], pos: Vec::with_capacity(n + n / 4) }
+    /// A pool whose first vertices are the welded mesh vertices: welded vertex `w` is pool
+    /// vertex `w`, so whole triangles need no lookup.
+    pub fn with_vertices(welded: &[DVec3]) -> Self {
+        let n = welded.len();
+        let mut pos = Vec::with_capacity(n + n / 4);
+        pos.extend_from_slice(welded);
+        Pool {
+            map: FxMap::with_capacity_and_hasher(n / 8, Default::default()),
+            pos,
+        }
     }
     pub fn get(&self, key: Key) -> Option<u32> {
-        match key {
-            Key::Vertex(w) => Some(self.vertex[w as usize]).filter(|&v| v != u32::MAX),
-            _ => self.map.get(&key).copied(),
-        }
+        self.map.get(&key).copied()
     }
     pub fn insert(&mut self, key: Key, pos: DVec3) -> u32 {
         let id = self.pos.len() as u32;
-        match key {
-            Key::Vertex(w) => self.vertex[w as usize] = id,
-            _ => {
-                self.map.insert(key, id);
-            }
-        }
+        self.map.insert(key, id);
         self.pos.push(pos);
         id
     }
@@ -119,8 +117,13 @@ pub(crate) struct SurfTri {
     pub comp: u32,
     pub source: u32,
     pub v: [u32; 3],
-    pub attr: [Attr; 3],
+    /// Index into [`Cut::surf_attrs`], or [`WHOLE`]: the source triangle's own corners
+    /// (most triangles; kept out of line so this stays small).
+    pub attr: u32,
 }
+
+/// [`SurfTri::attr`] of a triangle copied whole.
+pub(crate) const WHOLE: u32 = u32::MAX;
 
 /// A cut segment on a face, in the front cell's polygon direction.
 #[derive(Clone, Copy, Debug)]
@@ -166,11 +169,20 @@ pub(crate) struct Cut<'a> {
     pub comps: usize,
     pub pool: Pool,
     pub surf: Vec<SurfTri>,
-    pub segs: FxMap<u32, Vec<Seg>>,
-    pub crossings: FxMap<u32, Vec<Crossing>>,
+    /// Corner attributes of the clipped pieces in `surf`.
+    pub surf_attrs: Vec<[Attr; 3]>,
+    /// Cut segments by face, in order of creation.
+    pub segs: Vec<(u32, Seg)>,
+    /// Crossings by complex edge, in order of creation.
+    pub crossings: Vec<(u32, Crossing)>,
     pub clipped: usize,
     pub whole: usize,
     pub degenerate: usize,
+    /// Every cell's planes (`cx.cells[c].planes[k]` at `cell_off[c] + k`) as `f64`
+    /// `[n, d, err]`, oriented out of the cell, where `err` bounds the rounding error of
+    /// `n·x + d` in `f64` at any mesh vertex: a value beyond `±err` has the exact sign.
+    cell_f64: Vec<[f64; 5]>,
+    cell_off: Vec<u32>,
     scratch: ClipScratch,
 }
 
@@ -187,6 +199,9 @@ struct ClipScratch {
     points: Vec<DVec3>,
     queue: Vec<u32>,
     visited: Vec<u32>,
+    ears: Vec<[usize; 3]>,
+    ear_idx: Vec<usize>,
+    vals: Vec<(u32, [i128; 3])>,
 }
 
 /// Per-triangle scratch: plane values at the three corners.
@@ -194,6 +209,8 @@ struct TriCtx {
     t: u32,
     w: [u32; 3],
     x: [Coord; 3],
+    /// `x` as `f64` (exact: grid coordinates are below 2^53).
+    xf: [[f64; 3]; 3],
     vals: Vec<(u32, [i128; 3])>,
 }
 
@@ -203,7 +220,11 @@ impl TriCtx {
             return *v;
         }
         let pl = &cx.planes[plane as usize];
-        let v = [pl.eval(&self.x[0]), pl.eval(&self.x[1]), pl.eval(&self.x[2])];
+        let v = [
+            pl.eval(&self.x[0]),
+            pl.eval(&self.x[1]),
+            pl.eval(&self.x[2]),
+        ];
         self.vals.push((plane, v));
         v
     }
@@ -214,11 +235,31 @@ impl<'a> Cut<'a> {
         cx: &'a Complex,
         mesh: &'a Mesh,
         topo: &'a Topology,
+        (comps, comp_of_tri): (usize, Vec<u32>),
         grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
     ) -> Result<Self, FractureError> {
-        let (comps, comp_of_tri) = topo.components();
+        // Largest mesh coordinate, for the filters' error bounds.
+        let reach = grid
+            .iter()
+            .flatten()
+            .map(|c| c.unsigned_abs())
+            .max()
+            .unwrap_or(0) as f64;
+        let mut cell_f64 = Vec::new();
+        let mut cell_off = Vec::with_capacity(cx.cells.len());
+        for cell in &cx.cells {
+            cell_off.push(cell_f64.len() as u32);
+            for cp in &cell.planes {
+                let [a, b, c, d] = cx.planes_f64[cp.plane as usize];
+                let s = if cp.flip { -1.0 } else { 1.0 };
+                // 16 ε of the largest term sum: twice the per-point bound the exact fallback
+                // is otherwise guarded by (evaluation of four terms errs by < 3 ε of it).
+                let err = ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON;
+                cell_f64.push([s * a, s * b, s * c, s * d, err]);
+            }
+        }
         Ok(Cut {
             cx,
             mesh,
@@ -229,13 +270,16 @@ impl<'a> Cut<'a> {
             vertex_cell: Vec::new(),
             comp_of_tri,
             comps,
-            pool: Pool::with_vertices(topo.welded_positions.len()),
+            pool: Pool::with_vertices(&topo.welded_positions),
             surf: Vec::with_capacity(topo.triangles.len() + topo.triangles.len() / 4),
-            segs: FxMap::default(),
-            crossings: FxMap::default(),
+            surf_attrs: Vec::new(),
+            segs: Vec::new(),
+            crossings: Vec::new(),
             clipped: 0,
             whole: 0,
             degenerate: 0,
+            cell_f64,
+            cell_off,
             scratch: ClipScratch::default(),
         })
     }
@@ -255,7 +299,11 @@ impl<'a> Cut<'a> {
         let mut cells = vec![u32::MAX; self.grid.len()];
         let mut current = 0u32;
         for tri in &self.topo.triangles {
-            if let Some(&c) = tri.iter().map(|&v| &cells[v as usize]).find(|&&c| c != u32::MAX) {
+            if let Some(&c) = tri
+                .iter()
+                .map(|&v| &cells[v as usize])
+                .find(|&&c| c != u32::MAX)
+            {
                 current = c;
             }
             for &v in tri {
@@ -280,18 +328,33 @@ impl<'a> Cut<'a> {
         let cx = self.cx;
         let mut c = start;
         let limit = 4 * cx.cells.len() + 16;
+        let xf = [x[0] as f64, x[1] as f64, x[2] as f64];
         'walk: for _ in 0..limit {
-            for cp in &cx.cells[c as usize].planes {
-                let pl = &cx.planes[cp.plane as usize];
-                let mut s = sign_vertex_fast(pl, &cx.planes_f64[cp.plane as usize], x);
-                if cp.flip {
-                    s = -s;
-                }
+            let base = self.cell_off[c as usize] as usize;
+            for (k, cp) in cx.cells[c as usize].planes.iter().enumerate() {
+                let [a, b, cc, d, err] = self.cell_f64[base + k];
+                let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
+                let s = if v > err {
+                    1
+                } else if v < -err {
+                    -1
+                } else {
+                    let pl = &cx.planes[cp.plane as usize];
+                    let s = sign_vertex(pl.eval(x), pl);
+                    if cp.flip {
+                        -s
+                    } else {
+                        s
+                    }
+                };
                 if s > 0 {
                     c = if cp.neighbor >= 0 {
                         cp.neighbor as u32
                     } else {
-                        match cx.plane_cells[cp.plane as usize].iter().find(|&&(d, fl)| fl != cp.flip && d != c) {
+                        match cx.plane_cells[cp.plane as usize]
+                            .iter()
+                            .find(|&&(d, fl)| fl != cp.flip && d != c)
+                        {
                             Some(&(d, _)) => d,
                             None => break 'walk,
                         }
@@ -312,7 +375,9 @@ impl<'a> Cut<'a> {
                 return Ok(i as u32);
             }
         }
-        Err(FractureError::Internal("a point lies in no cell: the pattern does not tile space".into()))
+        Err(FractureError::Internal(
+            "a point lies in no cell: the pattern does not tile space".into(),
+        ))
     }
 
     fn triangle(&mut self, t: u32) -> Result<(), FractureError> {
@@ -322,29 +387,32 @@ impl<'a> Cut<'a> {
             return Ok(());
         }
         let comp = self.comp_of_tri[t as usize];
-        let orig = self.mesh.indices[t as usize];
         let cells = w.map(|v| self.vertex_cell[v as usize]);
         if cells[0] == cells[1] && cells[1] == cells[2] {
-            // Convex cells: a triangle with all corners in one cell lies inside it.
-            let v = [
-                self.corner(w[0]),
-                self.corner(w[1]),
-                self.corner(w[2]),
-            ];
+            // Convex cells: a triangle with all corners in one cell lies inside it. Welded
+            // vertices are their own pool vertices.
             self.surf.push(SurfTri {
                 cell: cells[0],
                 comp,
                 source: t,
-                v,
-                attr: [Attr::Orig(orig[0]), Attr::Orig(orig[1]), Attr::Orig(orig[2])],
+                v: w,
+                attr: WHOLE,
             });
             self.whole += 1;
             return Ok(());
         }
+        let orig = self.mesh.indices[t as usize];
         self.clipped += 1;
-        let mut ctx = TriCtx { t, w, x: w.map(|v| self.grid[v as usize]), vals: Vec::with_capacity(16) };
         let mut sc = std::mem::take(&mut self.scratch);
-        let (mut queue, mut visited) = (std::mem::take(&mut sc.queue), std::mem::take(&mut sc.visited));
+        let x = w.map(|v| self.grid[v as usize]);
+        let mut vals = std::mem::take(&mut sc.vals);
+        vals.clear();
+        let xf = x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
+        let mut ctx = TriCtx { t, w, x, xf, vals };
+        let (mut queue, mut visited) = (
+            std::mem::take(&mut sc.queue),
+            std::mem::take(&mut sc.visited),
+        );
         queue.clear();
         visited.clear();
         for c in cells {
@@ -379,15 +447,9 @@ impl<'a> Cut<'a> {
         }
         sc.queue = queue;
         sc.visited = visited;
+        sc.vals = ctx.vals;
         self.scratch = sc;
         Ok(())
-    }
-
-    fn corner(&mut self, w: u32) -> u32 {
-        match self.pool.get(Key::Vertex(w)) {
-            Some(id) => id,
-            None => self.pool.insert(Key::Vertex(w), self.topo.welded_positions[w as usize]),
-        }
     }
 
     /// Sign of plane `s` (global orientation) at a polygon vertex.
@@ -400,7 +462,14 @@ impl<'a> Cut<'a> {
             PV::Edge { k, plane } => {
                 let pv = ctx.vals(cx, plane);
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
-                sign_edge_point(pv[i], pv[j], sv[i], sv[j], &cx.planes[plane as usize].n, &ps.n)
+                sign_edge_point(
+                    pv[i],
+                    pv[j],
+                    sv[i],
+                    sv[j],
+                    &cx.planes[plane as usize].n,
+                    &ps.n,
+                )
             }
             PV::Tri { p, q } => {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
@@ -408,19 +477,32 @@ impl<'a> Cut<'a> {
                 if den == 0 {
                     return Ok(1);
                 }
-                sign_tri_point(&pv, &qv, &sv, &cx.planes[p as usize].n, &cx.planes[q as usize].n, &ps.n, den)
-                    .map_err(|_| {
-                        FractureError::DegeneratePattern(
-                            "three planes of one cell share a line (co-circular sites)".into(),
-                        )
-                    })?
+                sign_tri_point(
+                    &pv,
+                    &qv,
+                    &sv,
+                    &cx.planes[p as usize].n,
+                    &cx.planes[q as usize].n,
+                    &ps.n,
+                    den,
+                )
+                .map_err(|_| {
+                    FractureError::DegeneratePattern(
+                        "three planes of one cell share a line (co-circular sites)".into(),
+                    )
+                })?
             }
         })
     }
 
     /// The triangle clipped by cell `c` (Sutherland–Hodgman with exact signs).
     /// Leaves the polygon in `sc.pv`/`sc.sup`; false when the cell does not meet the triangle.
-    fn clip_in_cell(&self, ctx: &mut TriCtx, c: u32, sc: &mut ClipScratch) -> Result<bool, FractureError> {
+    fn clip_in_cell(
+        &self,
+        ctx: &mut TriCtx,
+        c: u32,
+        sc: &mut ClipScratch,
+    ) -> Result<bool, FractureError> {
         let (mut pv, mut sup) = (std::mem::take(&mut sc.pv), std::mem::take(&mut sc.sup));
         let (mut npv, mut nsup) = (std::mem::take(&mut sc.npv), std::mem::take(&mut sc.nsup));
         let mut inside = std::mem::take(&mut sc.inside);
@@ -449,27 +531,16 @@ impl<'a> Cut<'a> {
         inside: &mut Vec<bool>,
     ) -> Result<bool, FractureError> {
         let cell = &self.cx.cells[c as usize];
-        let xf = ctx.x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
-        for cp in &cell.planes {
+        let base = self.cell_off[c as usize] as usize;
+        for (k, cp) in cell.planes.iter().enumerate() {
             // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
             // that has the triangle strictly on one side either changes nothing or empties it.
-            let [n0, n1, n2, df] = self.cx.planes_f64[cp.plane as usize];
-            let nf = [n0, n1, n2];
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            let mut mag: f64 = df.abs();
-            for x in &xf {
-                let t = [nf[0] * x[0], nf[1] * x[1], nf[2] * x[2]];
-                let v = t[0] + t[1] + t[2] + df;
-                mag = mag.max(t[0].abs() + t[1].abs() + t[2].abs() + df.abs());
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-            let bound = mag * 8.0 * f64::EPSILON;
-            let (lo, hi) = if cp.flip { (-hi, -lo) } else { (lo, hi) };
-            if hi < -bound {
+            let [a, b, cc, d, err] = self.cell_f64[base + k];
+            let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
+            if v[0] < -err && v[1] < -err && v[2] < -err {
                 continue;
             }
-            if lo > bound {
+            if v[0] > err && v[1] > err && v[2] > err {
                 return Ok(false);
             }
             inside.clear();
@@ -496,7 +567,10 @@ impl<'a> Cut<'a> {
                 let j = (i + 1) % n;
                 let x = || match sup[i] {
                     Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
-                    Sup::Plane(p) => PV::Tri { p: p.min(cp.plane), q: p.max(cp.plane) },
+                    Sup::Plane(p) => PV::Tri {
+                        p: p.min(cp.plane),
+                        q: p.max(cp.plane),
+                    },
                 };
                 if inside[i] {
                     npv.push(pv[i]);
@@ -531,7 +605,13 @@ impl<'a> Cut<'a> {
                         if !on_plane(a, r) && !on_plane(b, r) {
                             let (sa, sb) = (self.sign(ctx, a, r)?, self.sign(ctx, b, r)?);
                             if sa != sb {
-                                pv.insert(i + 1, PV::Tri { p: plane.min(r), q: plane.max(r) });
+                                pv.insert(
+                                    i + 1,
+                                    PV::Tri {
+                                        p: plane.min(r),
+                                        q: plane.max(r),
+                                    },
+                                );
                                 sup.insert(i + 1, Sup::Plane(plane));
                                 i += 1;
                             }
@@ -556,8 +636,11 @@ impl<'a> Cut<'a> {
         sup: &[Sup],
         sc: &mut ClipScratch,
     ) -> Result<(), FractureError> {
-        let (mut ids, mut attrs, mut points) =
-            (std::mem::take(&mut sc.ids), std::mem::take(&mut sc.attrs), std::mem::take(&mut sc.points));
+        let (mut ids, mut attrs, mut points) = (
+            std::mem::take(&mut sc.ids),
+            std::mem::take(&mut sc.attrs),
+            std::mem::take(&mut sc.points),
+        );
         ids.clear();
         attrs.clear();
         points.clear();
@@ -572,20 +655,26 @@ impl<'a> Cut<'a> {
             (b - a).cross(cc - a)
         };
         points.extend(ids.iter().map(|&i| self.pool.pos[i as usize]));
-        for [i, j, k] in convex_ears(&points, tri_normal) {
+        let mut ears = std::mem::take(&mut sc.ears);
+        convex_ears(&points, tri_normal, &mut ears, &mut sc.ear_idx);
+        for &[i, j, k] in &ears {
             self.surf.push(SurfTri {
                 cell: c,
                 comp,
                 source: ctx.t,
                 v: [ids[i], ids[j], ids[k]],
-                attr: [attrs[i], attrs[j], attrs[k]],
+                attr: self.surf_attrs.len() as u32,
             });
+            self.surf_attrs.push([attrs[i], attrs[j], attrs[k]]);
         }
+        sc.ears = ears;
         // Cut segments, recorded by the face's front cell.
         let cell = &self.cx.cells[c as usize];
         for i in 0..pv.len() {
             let Sup::Plane(p) = sup[i] else { continue };
-            let Some(k) = cell.planes.iter().position(|cp| cp.plane == p) else { continue };
+            let Some(k) = cell.planes.iter().position(|cp| cp.plane == p) else {
+                continue;
+            };
             let pf = &cell.plane_faces[k];
             let face = if pf.faces.len() == 1 {
                 pf.faces[0].0
@@ -599,13 +688,22 @@ impl<'a> Cut<'a> {
                 match pf.faces.iter().find(|(_, s)| *s == signs) {
                     Some((f, _)) => *f,
                     None => {
-                        return Err(FractureError::Internal("a cut segment lies on no face".into()));
+                        return Err(FractureError::Internal(
+                            "a cut segment lies on no face".into(),
+                        ));
                     }
                 }
             };
             if self.cx.faces[face as usize].front == c {
                 let j = (i + 1) % pv.len();
-                self.segs.entry(face).or_default().push(Seg { from: ids[i], to: ids[j], comp });
+                self.segs.push((
+                    face,
+                    Seg {
+                        from: ids[i],
+                        to: ids[j],
+                        comp,
+                    },
+                ));
             }
         }
         sc.ids = ids;
@@ -615,23 +713,36 @@ impl<'a> Cut<'a> {
     }
 
     /// The pool vertex of a polygon vertex, created (with its crossing record) on first use.
-    fn vertex(&mut self, ctx: &mut TriCtx, v: PV, orig: [u32; 3], comp: u32) -> Result<(u32, Attr), FractureError> {
+    fn vertex(
+        &mut self,
+        ctx: &mut TriCtx,
+        v: PV,
+        orig: [u32; 3],
+        comp: u32,
+    ) -> Result<(u32, Attr), FractureError> {
         let cx = self.cx;
         match v {
-            PV::Corner(i) => Ok((self.corner(ctx.w[i as usize]), Attr::Orig(orig[i as usize]))),
+            PV::Corner(i) => Ok((ctx.w[i as usize], Attr::Orig(orig[i as usize]))),
             PV::Edge { k, plane } => {
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
                 let pv = ctx.vals(cx, plane);
-                let t_local = pv[i] as f64 / (pv[i] as f64 - pv[j] as f64);
+                let t_local = to_f64(pv[i]) / (to_f64(pv[i]) - to_f64(pv[j]));
                 let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0));
                 let (a, b) = (ctx.w[i], ctx.w[j]);
                 let key = Key::Edge(a.min(b), a.max(b), plane);
                 if let Some(id) = self.pool.get(key) {
                     return Ok((id, attr));
                 }
-                let (lo, hi, plo, phi) = if a < b { (a, b, pv[i], pv[j]) } else { (b, a, pv[j], pv[i]) };
-                let t = (plo as f64 / (plo as f64 - phi as f64)).clamp(0.0, 1.0);
-                let (pa, pb) = (self.topo.welded_positions[lo as usize], self.topo.welded_positions[hi as usize]);
+                let (lo, hi, plo, phi) = if a < b {
+                    (a, b, pv[i], pv[j])
+                } else {
+                    (b, a, pv[j], pv[i])
+                };
+                let t = (to_f64(plo) / (to_f64(plo) - to_f64(phi))).clamp(0.0, 1.0);
+                let (pa, pb) = (
+                    self.topo.welded_positions[lo as usize],
+                    self.topo.welded_positions[hi as usize],
+                );
                 Ok((self.pool.insert(key, pa + (pb - pa) * t), attr))
             }
             PV::Tri { p, q } => {
@@ -655,7 +766,14 @@ impl<'a> Cut<'a> {
                 let along = (0..3).map(|k| line[k] * (vb[k] - va[k])).sum::<f64>();
                 let s_line: i8 = if along > 0.0 { 1 } else { -1 };
                 let delta = -(s_line * den);
-                self.crossings.entry(edge).or_default().push(Crossing { pool: id, delta, comp });
+                self.crossings.push((
+                    edge,
+                    Crossing {
+                        pool: id,
+                        delta,
+                        comp,
+                    },
+                ));
                 Ok((id, attr))
             }
         }
@@ -663,22 +781,24 @@ impl<'a> Cut<'a> {
 
     /// The complex edge on line `p ∩ q` that holds this triangle's crossing point.
     fn find_edge(&self, ctx: &mut TriCtx, p: u32, q: u32) -> Result<u32, FractureError> {
-        let cands = self
-            .cx
-            .lines
-            .get(&(p, q))
-            .ok_or_else(|| FractureError::Internal("a cell-edge point on no complex edge".into()))?;
+        let cands = self.cx.lines.get(&(p, q)).ok_or_else(|| {
+            FractureError::Internal("a cell-edge point on no complex edge".into())
+        })?;
         if cands.len() == 1 {
             return Ok(cands[0]);
         }
         let v = PV::Tri { p, q };
         for &e in cands {
             let edge = &self.cx.edges[e as usize];
-            if self.sign(ctx, v, edge.cap_a.0)? == edge.cap_a.1 && self.sign(ctx, v, edge.cap_b.0)? == edge.cap_b.1 {
+            if self.sign(ctx, v, edge.cap_a.0)? == edge.cap_a.1
+                && self.sign(ctx, v, edge.cap_b.0)? == edge.cap_b.1
+            {
                 return Ok(e);
             }
         }
-        Err(FractureError::Internal("a cell-edge point outside every edge of its line".into()))
+        Err(FractureError::Internal(
+            "a cell-edge point outside every edge of its line".into(),
+        ))
     }
 
     /// The world position of a complex vertex, through the pool.
@@ -693,47 +813,39 @@ impl<'a> Cut<'a> {
     }
 }
 
-/// `sign_vertex` with an `f64` shortcut away from the plane.
-#[inline]
-fn sign_vertex_fast(pl: &IPlane, f: &[f64; 4], x: &Coord) -> i8 {
-    let t = [f[0] * x[0] as f64, f[1] * x[1] as f64, f[2] * x[2] as f64];
-    let d = f[3];
-    let v = t[0] + t[1] + t[2] + d;
-    let bound = (t[0].abs() + t[1].abs() + t[2].abs() + d.abs()) * 8.0 * f64::EPSILON;
-    if v > bound {
-        1
-    } else if v < -bound {
-        -1
-    } else {
-        sign_vertex(pl.eval(x), pl)
-    }
-}
-
 fn on_plane(v: PV, r: u32) -> bool {
     matches!(v, PV::Tri { p, q } if p == r || q == r)
 }
 
 fn cross_f(a: &IPlane, b: &IPlane) -> [f64; 3] {
     let (x, y) = (a.normal_f64(), b.normal_f64());
-    [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]]
+    [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ]
 }
 
 /// Triangulates a convex polygon by cutting ears at strictly convex corners, so collinear
-/// points on its edges never make zero-area triangles.
-pub(crate) fn convex_ears(points: &[DVec3], normal: DVec3) -> Vec<[usize; 3]> {
+/// points on its edges never make zero-area triangles. Replaces `out`; `idx` is scratch.
+fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: &mut Vec<usize>) {
+    out.clear();
     let n = points.len();
     if n == 3 {
-        return vec![[0, 1, 2]];
+        out.push([0, 1, 2]);
+        return;
     }
-    let mut idx: Vec<usize> = (0..n).collect();
-    let mut out = Vec::with_capacity(n - 2);
+    idx.clear();
+    idx.extend(0..n);
     while idx.len() > 3 {
         let m = idx.len();
         let mut best = None;
         let mut best_area = 0.0;
         for k in 0..m {
             let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
-            let area = (points[b] - points[a]).cross(points[c] - points[a]).dot(normal);
+            let area = (points[b] - points[a])
+                .cross(points[c] - points[a])
+                .dot(normal);
             if area > best_area {
                 best_area = area;
                 best = Some(k);
@@ -744,5 +856,4 @@ pub(crate) fn convex_ears(points: &[DVec3], normal: DVec3) -> Vec<[usize; 3]> {
         idx.remove(k);
     }
     out.push([idx[0], idx[1], idx[2]]);
-    out
 }

@@ -1,14 +1,14 @@
 //! The public face of the cutter: options, errors, the reusable [`Fracturer`].
 
+use super::complex::{fingerprint, Complex};
+use super::complex::{BOX_UNITS, GRID};
+use super::cut::Cut;
 use crate::fragment::FragmentSet;
+use crate::math::exact::Coord;
+use crate::mesh::Topology;
 use crate::mesh::{Mesh, MeshError};
 use crate::pattern::{Pattern, PatternError};
 use crate::placement::Placement;
-use crate::mesh::Topology;
-use super::complex::{fingerprint, Complex};
-use super::complex::{BOX_UNITS, GRID};
-use super::cut::{Cut, FxHasher};
-use crate::math::exact::Coord;
 
 /// Options of [`Fracturer::fracture`].
 #[derive(Clone, Debug, PartialEq)]
@@ -22,7 +22,10 @@ pub struct FractureOptions {
 
 impl Default for FractureOptions {
     fn default() -> Self {
-        FractureOptions { density: 1.0, uv_scale: 1.0 }
+        FractureOptions {
+            density: 1.0,
+            uv_scale: 1.0,
+        }
     }
 }
 
@@ -122,7 +125,9 @@ pub struct Fracturer {
 
 impl std::fmt::Debug for Fracturer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Fracturer").field("stats", &self.stats).finish_non_exhaustive()
+        f.debug_struct("Fracturer")
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
     }
 }
 
@@ -171,7 +176,9 @@ impl Fracturer {
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
         if !placement.is_valid() {
-            return Err(FractureError::InvalidPlacement { scale: placement.scale });
+            return Err(FractureError::InvalidPlacement {
+                scale: placement.scale,
+            });
         }
         for (name, value) in [("density", options.density), ("uv_scale", options.uv_scale)] {
             if !(value.is_finite() && value > 0.0) {
@@ -182,17 +189,18 @@ impl Fracturer {
         mesh.validate()?;
         let t1 = std::time::Instant::now();
         let (grid, topo) = weld_on_grid(mesh, placement)?;
-        let report = topo.edge_report();
-        if !report.is_closed() {
+        // The one-pass test; the full report (slower) only to explain a failure.
+        let Some(components) = topo.closed_components() else {
+            let report = topo.edge_report();
             return Err(FractureError::NotClosed {
                 boundary_edges: report.boundary_edges,
                 non_manifold_edges: report.non_manifold_edges,
                 inconsistent_edges: report.inconsistent_edges,
             });
-        }
+        };
         let t2 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
-        let mut cut = Cut::new(&complex, mesh, &topo, grid, placement, options)?;
+        let mut cut = Cut::new(&complex, mesh, &topo, components, grid, placement, options)?;
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();
@@ -200,7 +208,14 @@ impl Fracturer {
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
             let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
             let t5 = std::time::Instant::now();
-            eprintln!("validate {:.2} topo {:.2} setup {:.2} cut {:.2} caps+assemble {:.2}", ms(t0, t1), ms(t1, t2), ms(t2, t3), ms(t3, t4), ms(t4, t5));
+            eprintln!(
+                "validate {:.2} topo {:.2} setup {:.2} cut {:.2} caps+assemble {:.2}",
+                ms(t0, t1),
+                ms(t1, t2),
+                ms(t2, t3),
+                ms(t3, t4),
+                ms(t4, t5)
+            );
         }
         self.stats = stats;
         Ok(set)
@@ -210,28 +225,72 @@ impl Fracturer {
 /// Brings the mesh into the pattern frame on the exact grid and welds vertices that land on
 /// the same grid point (so "closed" means closed at the cutter's resolution, 2^-24 blast
 /// radii, which also absorbs the ±1e-16 noise some exporters leave on shared corners).
-fn weld_on_grid(mesh: &Mesh, placement: &Placement) -> Result<(Vec<Coord>, Topology), FractureError> {
+///
+/// Welded ids are given in order of first appearance. The lookup is an open-addressing
+/// table at most half full (a general hash map is several times slower here).
+fn weld_on_grid(
+    mesh: &Mesh,
+    placement: &Placement,
+) -> Result<(Vec<Coord>, Topology), FractureError> {
     let limit = BOX_UNITS * 0.999;
     let mut extent: f64 = 0.0;
-    let mut index: std::collections::HashMap<Coord, u32, std::hash::BuildHasherDefault<FxHasher>> =
-        std::collections::HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
-    let mut grid = Vec::new();
-    let mut weld = Vec::with_capacity(mesh.positions.len());
-    let mut welded_positions = Vec::new();
+    let n = mesh.positions.len();
+    let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();
+    let mask = (1usize << bits) - 1;
+    let mut table = vec![u32::MAX; 1 << bits];
+    let mut grid: Vec<Coord> = Vec::with_capacity(n);
+    let mut weld = Vec::with_capacity(n);
+    let mut welded_positions = Vec::with_capacity(n);
     for p in &mesh.positions {
         let q = placement.to_pattern(*p);
         extent = extent.max(q.abs().max_element());
-        if !(extent < limit) {
+        if extent.is_nan() || extent >= limit {
             return Err(FractureError::ExtentTooLarge { extent, limit });
         }
-        let g = [(q.x * GRID).round() as i64, (q.y * GRID).round() as i64, (q.z * GRID).round() as i64];
-        let id = *index.entry(g).or_insert_with(|| {
-            grid.push(g);
-            welded_positions.push(*p);
-            (grid.len() - 1) as u32
-        });
+        let g = [
+            (q.x * GRID).round() as i64,
+            (q.y * GRID).round() as i64,
+            (q.z * GRID).round() as i64,
+        ];
+        let mut i = grid_slot(&g, bits);
+        let id = loop {
+            match table[i] {
+                u32::MAX => {
+                    let id = grid.len() as u32;
+                    table[i] = id;
+                    grid.push(g);
+                    welded_positions.push(*p);
+                    break id;
+                }
+                id if grid[id as usize] == g => break id,
+                _ => i = (i + 1) & mask,
+            }
+        };
         weld.push(id);
     }
-    let triangles = mesh.indices.iter().map(|t| t.map(|i| weld[i as usize])).collect();
-    Ok((grid, Topology { weld, welded_positions, triangles }))
+    let triangles = mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| weld[i as usize]))
+        .collect();
+    Ok((
+        grid,
+        Topology {
+            weld,
+            welded_positions,
+            triangles,
+        },
+    ))
+}
+
+/// Table slot of a grid point: multiply-xor mixing, top `bits` bits of the product.
+fn grid_slot(g: &Coord, bits: u32) -> usize {
+    let h = (g[0] as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        ^ (g[1] as u64)
+            .rotate_left(21)
+            .wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+        ^ (g[2] as u64)
+            .rotate_left(42)
+            .wrapping_mul(0x1656_67b1_9e37_79f9);
+    ((h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) >> (64 - bits)) as usize
 }

@@ -41,14 +41,21 @@ fn strictly_convex(pts: &[DVec2], l: &[u32]) -> bool {
     }
     let eps = scale * scale * 1e-12;
     (0..n).all(|k| {
-        let (a, b, c) = (pts[l[k] as usize], pts[l[(k + 1) % n] as usize], pts[l[(k + 2) % n] as usize]);
+        let (a, b, c) = (
+            pts[l[k] as usize],
+            pts[l[(k + 1) % n] as usize],
+            pts[l[(k + 2) % n] as usize],
+        );
         orient(a, b, c) > eps
     }) && signed_area(pts, l) > 0.0
 }
 
 fn signed_area(pts: &[DVec2], l: &[u32]) -> f64 {
     let n = l.len();
-    (0..n).map(|k| pts[l[k] as usize].perp_dot(pts[l[(k + 1) % n] as usize])).sum::<f64>() * 0.5
+    (0..n)
+        .map(|k| pts[l[k] as usize].perp_dot(pts[l[(k + 1) % n] as usize]))
+        .sum::<f64>()
+        * 0.5
 }
 
 fn winding(pts: &[DVec2], loops: &[Vec<u32>], p: DVec2) -> i32 {
@@ -70,7 +77,8 @@ fn winding(pts: &[DVec2], loops: &[Vec<u32>], p: DVec2) -> i32 {
 }
 
 fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
-    let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> = ConstrainedDelaunayTriangulation::new();
+    let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
     let mut handles = Vec::with_capacity(pts.len());
     for (i, p) in pts.iter().enumerate() {
         if !p.is_finite() {
@@ -89,7 +97,9 @@ fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
             if a == b {
                 return None;
             }
-            if t.get_edge_from_neighbors(a, b).map_or(false, |e| e.is_constraint_edge()) {
+            if t.get_edge_from_neighbors(a, b)
+                .is_some_and(|e| e.is_constraint_edge())
+            {
                 continue;
             }
             if !t.can_add_constraint(a, b) {
@@ -100,10 +110,27 @@ fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
             t.get_edge_from_neighbors(a, b)?;
         }
     }
+    // Faces inside the loops: flooded from the left of every loop edge without crossing a
+    // constraint (linear), or when that leaks out, by the winding number of each face's
+    // centroid (quadratic). The boundary check decides either way; a set of faces of a
+    // triangulated disk is determined by its boundary, so whenever both rules pass it they
+    // pick the same triangles.
+    let ids_of = |face: spade::handles::FaceHandle<'_, spade::handles::InnerTag, _, _, _, _>| {
+        face.vertices().map(|v| v.fix().index() as u32)
+    };
+    if let Some(inside) = flood_inside(&t, &handles, loops) {
+        let tris: Vec<[u32; 3]> = t
+            .inner_faces()
+            .filter(|f| inside[f.fix().index()])
+            .map(ids_of)
+            .collect();
+        if exact_boundary(loops, &tris) {
+            return Some(tris);
+        }
+    }
     let mut tris = Vec::new();
     for face in t.inner_faces() {
-        let vs = face.vertices();
-        let ids = vs.map(|v| v.fix().index() as u32);
+        let ids = ids_of(face);
         let c = (pts[ids[0] as usize] + pts[ids[1] as usize] + pts[ids[2] as usize]) / 3.0;
         if winding(pts, loops, c) > 0 {
             tris.push(ids);
@@ -117,9 +144,46 @@ fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
     }
 }
 
+/// Faces (by index) reached from the left side of every loop edge without crossing a
+/// constraint edge; `None` when the flood reaches the outer face.
+fn flood_inside(
+    t: &ConstrainedDelaunayTriangulation<Point2<f64>>,
+    handles: &[spade::handles::FixedVertexHandle],
+    loops: &[Vec<u32>],
+) -> Option<Vec<bool>> {
+    let mut inside = vec![false; t.num_all_faces()];
+    let mut stack = Vec::new();
+    for l in loops {
+        let n = l.len();
+        for k in 0..n {
+            let (a, b) = (handles[l[k] as usize], handles[l[(k + 1) % n] as usize]);
+            let face = t.get_edge_from_neighbors(a, b)?.face().as_inner()?;
+            let i = face.fix().index();
+            if !inside[i] {
+                inside[i] = true;
+                stack.push(face);
+            }
+        }
+    }
+    while let Some(face) = stack.pop() {
+        for e in face.adjacent_edges() {
+            if e.is_constraint_edge() {
+                continue;
+            }
+            let next = e.rev().face().as_inner()?;
+            let i = next.fix().index();
+            if !inside[i] {
+                inside[i] = true;
+                stack.push(next);
+            }
+        }
+    }
+    Some(inside)
+}
+
 /// The directed boundary of `tris` equals the loops exactly.
 fn exact_boundary(loops: &[Vec<u32>], tris: &[[u32; 3]]) -> bool {
-    let mut count: std::collections::HashMap<(u32, u32), i32> = std::collections::HashMap::new();
+    let mut count: super::cut::FxMap<(u32, u32), i32> = super::cut::FxMap::default();
     for t in tris {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
@@ -180,7 +244,9 @@ fn fallback(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) {
 }
 
 fn max_x(pts: &[DVec2], l: &[u32]) -> f64 {
-    l.iter().map(|&i| pts[i as usize].x).fold(f64::NEG_INFINITY, f64::max)
+    l.iter()
+        .map(|&i| pts[i as usize].x)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
@@ -191,11 +257,15 @@ fn segments_cross(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
 
 /// Joins a hole into a polygon by a doubled edge from the hole's rightmost vertex.
 fn bridge(pts: &[DVec2], poly: &[u32], hole: &[u32]) -> Vec<u32> {
-    let j = (0..hole.len()).max_by(|&a, &b| pts[hole[a] as usize].x.total_cmp(&pts[hole[b] as usize].x)).unwrap_or(0);
+    let j = (0..hole.len())
+        .max_by(|&a, &b| pts[hole[a] as usize].x.total_cmp(&pts[hole[b] as usize].x))
+        .unwrap_or(0);
     let hv = pts[hole[j] as usize];
     let mut order: Vec<usize> = (0..poly.len()).collect();
     order.sort_by(|&a, &b| {
-        (pts[poly[a] as usize] - hv).length_squared().total_cmp(&(pts[poly[b] as usize] - hv).length_squared())
+        (pts[poly[a] as usize] - hv)
+            .length_squared()
+            .total_cmp(&(pts[poly[b] as usize] - hv).length_squared())
     });
     let visible = |i: usize| {
         let ov = pts[poly[i] as usize];
@@ -203,13 +273,21 @@ fn bridge(pts: &[DVec2], poly: &[u32], hole: &[u32]) -> Vec<u32> {
         let m = hole.len();
         (0..n).all(|k| {
             let (a, b) = (poly[k], poly[(k + 1) % n]);
-            a == poly[i] || b == poly[i] || !segments_cross(hv, ov, pts[a as usize], pts[b as usize])
+            a == poly[i]
+                || b == poly[i]
+                || !segments_cross(hv, ov, pts[a as usize], pts[b as usize])
         }) && (0..m).all(|k| {
             let (a, b) = (hole[k], hole[(k + 1) % m]);
-            a == hole[j] || b == hole[j] || !segments_cross(hv, ov, pts[a as usize], pts[b as usize])
+            a == hole[j]
+                || b == hole[j]
+                || !segments_cross(hv, ov, pts[a as usize], pts[b as usize])
         })
     };
-    let i = order.iter().copied().find(|&i| visible(i)).unwrap_or(order[0]);
+    let i = order
+        .iter()
+        .copied()
+        .find(|&i| visible(i))
+        .unwrap_or(order[0]);
     let mut merged = Vec::with_capacity(poly.len() + hole.len() + 2);
     merged.extend_from_slice(&poly[..=i]);
     for k in 0..=hole.len() {
@@ -224,7 +302,11 @@ fn bridge(pts: &[DVec2], poly: &[u32], hole: &[u32]) -> Vec<u32> {
 /// disk with the loop as its boundary.
 fn ear_clip(pts: &[DVec2], poly: &[u32], out: &mut Vec<[u32; 3]>) {
     let mut idx: Vec<u32> = poly.to_vec();
-    let sign = if signed_area(pts, poly) >= 0.0 { 1.0 } else { -1.0 };
+    let sign = if signed_area(pts, poly) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
     while idx.len() > 3 {
         let m = idx.len();
         let mut chosen = None;
@@ -247,7 +329,9 @@ fn ear_clip(pts: &[DVec2], poly: &[u32], out: &mut Vec<[u32; 3]>) {
                 if p == pa || p == pb || p == pc {
                     return false;
                 }
-                orient(pa, pb, p) * sign > 0.0 && orient(pb, pc, p) * sign > 0.0 && orient(pc, pa, p) * sign > 0.0
+                orient(pa, pb, p) * sign > 0.0
+                    && orient(pb, pc, p) * sign > 0.0
+                    && orient(pc, pa, p) * sign > 0.0
             });
             if !blocked {
                 chosen = Some(k);
@@ -282,7 +366,9 @@ mod tests {
     }
 
     fn area(pts: &[DVec2], tris: &[[u32; 3]]) -> f64 {
-        tris.iter().map(|t| orient(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]) * 0.5).sum()
+        tris.iter()
+            .map(|t| orient(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]) * 0.5)
+            .sum()
     }
 
     #[test]
@@ -306,7 +392,12 @@ mod tests {
 
     #[test]
     fn convex_fan() {
-        let pts = vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0), DVec2::new(0.0, 1.0)];
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
         let mut out = Vec::new();
         triangulate(&pts, &[vec![0, 1, 2, 3]], &mut out);
         assert_eq!(out.len(), 2);

@@ -23,32 +23,47 @@ impl MassProperties {
     /// precision.
     #[must_use]
     pub fn of_mesh(mesh: &Mesh, density: f64) -> Self {
-        let origin = mesh.bounds().map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
+        let origin = mesh
+            .bounds()
+            .map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
+        Self::of_triangles(&mesh.positions, &mesh.indices, origin, density)
+    }
+
+    /// [`MassProperties::of_mesh`] of the triangles `indices` over `positions`, integrated
+    /// about `origin` (for callers that already know the bounds centre).
+    pub(crate) fn of_triangles(
+        positions: &[DVec3],
+        indices: &[[u32; 3]],
+        origin: DVec3,
+        density: f64,
+    ) -> Self {
         // Integrals of 1, x, y, z, x², y², z², xy, yz, zx over the solid (Tonon / Eberly).
         let mut v = 0.0;
         let mut m1 = DVec3::ZERO;
         let mut m2 = DVec3::ZERO;
         let mut mx = DVec3::ZERO; // xy, yz, zx
-        for &[a, b, c] in &mesh.indices {
-            let p0 = mesh.positions[a as usize] - origin;
-            let p1 = mesh.positions[b as usize] - origin;
-            let p2 = mesh.positions[c as usize] - origin;
+        for &[a, b, c] in indices {
+            let p0 = positions[a as usize] - origin;
+            let p1 = positions[b as usize] - origin;
+            let p2 = positions[c as usize] - origin;
             let d = p0.dot(p1.cross(p2));
             v += d;
             let s = p0 + p1 + p2;
             m1 += d * s;
-            let sq = |i: usize| {
-                p0[i] * p0[i] + p1[i] * p1[i] + p2[i] * p2[i] + s[i] * s[i]
-            };
+            let sq = |i: usize| p0[i] * p0[i] + p1[i] * p1[i] + p2[i] * p2[i] + s[i] * s[i];
             m2 += d * DVec3::new(sq(0), sq(1), sq(2));
-            let cross = |i: usize, j: usize| {
-                p0[i] * p0[j] + p1[i] * p1[j] + p2[i] * p2[j] + s[i] * s[j]
-            };
+            let cross =
+                |i: usize, j: usize| p0[i] * p0[j] + p1[i] * p1[j] + p2[i] * p2[j] + s[i] * s[j];
             mx += d * DVec3::new(cross(0, 1), cross(1, 2), cross(2, 0));
         }
         let volume = v / 6.0;
         if volume.abs() < f64::MIN_POSITIVE {
-            return MassProperties { volume, centroid: origin, mass: 0.0, inertia: DMat3::ZERO };
+            return MassProperties {
+                volume,
+                centroid: origin,
+                mass: 0.0,
+                inertia: DMat3::ZERO,
+            };
         }
         let local_c = m1 / (24.0 * volume);
         // Second moments about the local origin.
@@ -71,13 +86,22 @@ impl MassProperties {
             DVec3::new(-cxy, cxx + czz, -cyz),
             DVec3::new(-czx, -cyz, cxx + cyy),
         ) * density;
-        MassProperties { volume, centroid: origin + c, mass: volume * density, inertia }
+        MassProperties {
+            volume,
+            centroid: origin + c,
+            mass: volume * density,
+            inertia,
+        }
     }
 
     /// The same properties for another density.
     #[must_use]
     pub fn with_density(&self, density: f64) -> Self {
-        let ratio = if self.mass != 0.0 { density * self.volume / self.mass } else { 0.0 };
+        let ratio = if self.mass != 0.0 {
+            density * self.volume / self.mass
+        } else {
+            0.0
+        };
         MassProperties {
             volume: self.volume,
             centroid: self.centroid,

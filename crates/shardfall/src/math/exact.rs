@@ -65,7 +65,10 @@ impl IPlane {
     /// The plane with the other orientation.
     #[must_use]
     pub fn negated(self) -> IPlane {
-        IPlane { n: [-self.n[0], -self.n[1], -self.n[2]], d: -self.d }
+        IPlane {
+            n: [-self.n[0], -self.n[1], -self.n[2]],
+            d: -self.d,
+        }
     }
 
     /// Normal as `f64`.
@@ -91,6 +94,17 @@ fn lex_sign3(a: i64, b: i64, c: i64) -> i8 {
         b.signum() as i8
     } else {
         c.signum() as i8
+    }
+}
+
+/// `v as f64`, correctly rounded like the cast, but through the one-instruction `i64`
+/// conversion when `v` fits (plane values of real meshes do); the `i128` cast is a library
+/// call several times slower.
+#[inline]
+pub(crate) fn to_f64(v: i128) -> f64 {
+    match i64::try_from(v) {
+        Ok(s) => s as f64,
+        Err(_) => v as f64,
     }
 }
 
@@ -134,7 +148,7 @@ pub(crate) fn sign_edge_point(
 ) -> i8 {
     let den = pb - pa;
     let den_sign = den.signum() as i8;
-    let (fa, fb) = (qa as f64 * pb as f64, pa as f64 * qb as f64);
+    let (fa, fb) = (to_f64(qa) * to_f64(pb), to_f64(pa) * to_f64(qb));
     let approx = fa - fb;
     let bound = (fa.abs() + fb.abs()) * 4.0 * f64::EPSILON;
     let num_sign = if approx > bound {
@@ -174,8 +188,8 @@ pub(crate) fn det_pq1(p: &[i128; 3], q: &[i128; 3]) -> I256 {
 
 /// Sign of `det_pq1`, filtered.
 pub(crate) fn sign_det_pq1(p: &[i128; 3], q: &[i128; 3]) -> i8 {
-    let (dp1, dp2) = ((p[1] - p[0]) as f64, (p[2] - p[0]) as f64);
-    let (dq1, dq2) = ((q[1] - q[0]) as f64, (q[2] - q[0]) as f64);
+    let (dp1, dp2) = (to_f64(p[1] - p[0]), to_f64(p[2] - p[0]));
+    let (dq1, dq2) = (to_f64(q[1] - q[0]), to_f64(q[2] - q[0]));
     let (a, b) = (dp1 * dq2, dp2 * dq1);
     let approx = a - b;
     let bound = (a.abs() + b.abs()) * 8.0 * f64::EPSILON;
@@ -211,7 +225,7 @@ fn det3_exact(r0: &[i128; 3], r1: &[i128; 3], r2: &[i128; 3]) -> I256 {
 }
 
 fn f3(v: &[i128; 3]) -> [f64; 3] {
-    [v[0] as f64, v[1] as f64, v[2] as f64]
+    [to_f64(v[0]), to_f64(v[1]), to_f64(v[2])]
 }
 
 /// Why a predicate could not be decided even with the perturbation.
@@ -251,7 +265,8 @@ pub(crate) fn sign_tri_point(
     let b = det3_exact(p, &one, r);
     let c = det3_exact(p, q, &one);
     for k in 0..3 {
-        let w = wide(i128::from(np[k])) * a + wide(i128::from(nq[k])) * b + wide(i128::from(nr[k])) * c;
+        let w =
+            wide(i128::from(np[k])) * a + wide(i128::from(nq[k])) * b + wide(i128::from(nr[k])) * c;
         let s = sign_i256(w);
         if s != 0 {
             return Ok(s * den_sign);
@@ -287,14 +302,18 @@ pub(crate) fn sign_plane_vertex(a: &IPlane, b: &IPlane, c: &IPlane, s: &IPlane) 
 }
 
 fn det3_normals(a: &IPlane, b: &IPlane, c: &IPlane) -> i128 {
-    let (x, y, z) = (a.n.map(i128::from), b.n.map(i128::from), c.n.map(i128::from));
+    let (x, y, z) = (
+        a.n.map(i128::from),
+        b.n.map(i128::from),
+        c.n.map(i128::from),
+    );
     x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
         + x[2] * (y[0] * z[1] - y[1] * z[0])
 }
 
 fn det4_sign(a: &IPlane, b: &IPlane, c: &IPlane, s: &IPlane) -> i8 {
     let rows = [a, b, c, s];
-    let f: [[f64; 4]; 4] = rows.map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, p.d as f64]);
+    let f: [[f64; 4]; 4] = rows.map(|p| [p.n[0] as f64, p.n[1] as f64, p.n[2] as f64, to_f64(p.d)]);
     let minor_rows = |i: usize| -> [usize; 3] {
         match i {
             0 => [1, 2, 3],
@@ -339,7 +358,7 @@ fn det4_sign(a: &IPlane, b: &IPlane, c: &IPlane, s: &IPlane) -> i8 {
 /// The point where three planes meet, in `f64` grid units (Cramer's rule).
 pub(crate) fn plane_vertex_f64(a: &IPlane, b: &IPlane, c: &IPlane) -> Option<[f64; 3]> {
     let n = [a.normal_f64(), b.normal_f64(), c.normal_f64()];
-    let d = [-(a.d as f64), -(b.d as f64), -(c.d as f64)];
+    let d = [-to_f64(a.d), -to_f64(b.d), -to_f64(c.d)];
     let (det, _) = det3_f64(n[0], n[1], n[2]);
     if det == 0.0 {
         return None;
@@ -385,7 +404,14 @@ mod tests {
         // Exactly on Q: the perturbation moves the mesh by +δ, so y = ε² > 0.
         assert_eq!(s, 1);
         let q2 = plane([1, 0, 0], -3); // x = 3, E at x = 2 is on the negative side
-        let s2 = sign_edge_point(p.eval(&a), p.eval(&b), q2.eval(&a), q2.eval(&b), &p.n, &q2.n);
+        let s2 = sign_edge_point(
+            p.eval(&a),
+            p.eval(&b),
+            q2.eval(&a),
+            q2.eval(&b),
+            &p.n,
+            &q2.n,
+        );
         assert_eq!(s2, -1);
     }
 
@@ -409,8 +435,16 @@ mod tests {
         assert!(sign_tri_point(&vals(&p), &vals(&q), &vals(&r0), &p.n, &q.n, &r0.n, den).is_ok());
         // R containing the line P∩Q (x = 1 plane again, shifted normal): undecidable.
         let r_line = plane([2, 0, 0], -2);
-        assert!(sign_tri_point(&vals(&p), &vals(&q), &vals(&r_line), &p.n, &q.n, &r_line.n, den)
-            .is_err());
+        assert!(sign_tri_point(
+            &vals(&p),
+            &vals(&q),
+            &vals(&r_line),
+            &p.n,
+            &q.n,
+            &r_line.n,
+            den
+        )
+        .is_err());
     }
 
     #[test]

@@ -16,8 +16,8 @@ mod validate;
 #[cfg(feature = "io")]
 pub mod io;
 
-pub use topology::{EdgeReport, Topology};
 pub use topology::NO_NEIGHBOR;
+pub use topology::{EdgeReport, Topology};
 pub use validate::{MeshError, ValidationReport};
 
 use glam::{DVec2, DVec3, Vec2, Vec3};
@@ -69,7 +69,14 @@ impl Mesh {
     #[must_use]
     pub fn new(positions: Vec<DVec3>, indices: Vec<[u32; 3]>) -> Self {
         let surfaces = vec![SurfaceId::exterior(0); indices.len()];
-        Mesh { positions, normals: None, uvs: None, indices, surfaces, materials: Vec::new() }
+        Mesh {
+            positions,
+            normals: None,
+            uvs: None,
+            indices,
+            surfaces,
+            materials: Vec::new(),
+        }
     }
 
     /// Number of triangles.
@@ -82,20 +89,30 @@ impl Mesh {
     #[must_use]
     pub fn triangle(&self, t: usize) -> [DVec3; 3] {
         let [a, b, c] = self.indices[t];
-        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
     }
 
     /// Axis-aligned bounds `(min, max)`; `None` for a mesh without vertices.
     #[must_use]
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let first = *self.positions.first()?;
-        Some(self.positions.iter().fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))))
+        Some(
+            self.positions
+                .iter()
+                .fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))),
+        )
     }
 
     /// Signed volume by the divergence theorem (positive for a closed, outward-oriented mesh).
     #[must_use]
     pub fn signed_volume(&self) -> f64 {
-        let origin = self.bounds().map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
+        let origin = self
+            .bounds()
+            .map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
         self.indices
             .iter()
             .map(|&[a, b, c]| {
@@ -133,19 +150,42 @@ impl Mesh {
         let base = self.positions.len() as u32;
         let had = !self.positions.is_empty();
         self.positions.extend_from_slice(&other.positions);
-        merge_attr(&mut self.normals, &other.normals, base as usize, other.positions.len(), had, Vec3::Y);
-        merge_attr(&mut self.uvs, &other.uvs, base as usize, other.positions.len(), had, Vec2::ZERO);
-        self.indices.extend(other.indices.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        merge_attr(
+            &mut self.normals,
+            &other.normals,
+            base as usize,
+            other.positions.len(),
+            had,
+            Vec3::Y,
+        );
+        merge_attr(
+            &mut self.uvs,
+            &other.uvs,
+            base as usize,
+            other.positions.len(),
+            had,
+            Vec2::ZERO,
+        );
+        self.indices.extend(
+            other
+                .indices
+                .iter()
+                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+        );
         for s in &other.surfaces {
             let mapped = if s.is_interior() {
                 *s
             } else {
                 match other.materials.get(s.0 as usize) {
                     Some(name) => {
-                        let idx = self.materials.iter().position(|m| m == name).unwrap_or_else(|| {
-                            self.materials.push(name.clone());
-                            self.materials.len() - 1
-                        });
+                        let idx = self
+                            .materials
+                            .iter()
+                            .position(|m| m == name)
+                            .unwrap_or_else(|| {
+                                self.materials.push(name.clone());
+                                self.materials.len() - 1
+                            });
                         SurfaceId::exterior(idx as u32)
                     }
                     None => *s,

@@ -208,6 +208,98 @@ impl Topology {
         out
     }
 
+    /// [`Topology::components`] of a closed mesh, or `None` when the mesh is not closed
+    /// (exactly when [`Topology::is_closed`] is false).
+    ///
+    /// One pass instead of the two that `is_closed` and `components` take, and no sorting:
+    /// half-edges are bucketed by their origin, and a surface is closed and consistently
+    /// oriented exactly when every directed edge `a→b` occurs once and its reverse `b→a`
+    /// occurs once, i.e. when half-edges pair up with their reverses. The reverse is then
+    /// the neighbour across the edge, which gives the
+    /// components by a flood fill in triangle order (so they are numbered by lowest
+    /// triangle, as `components` numbers them).
+    #[must_use]
+    pub fn closed_components(&self) -> Option<(usize, Vec<u32>)> {
+        let nv = self.welded_positions.len();
+        let n = self.triangles.len();
+        // Half-edges by origin: `(to, 3 * triangle + corner)`.
+        let mut start = vec![0u32; nv + 1];
+        for (t, tri) in self.triangles.iter().enumerate() {
+            if self.is_proper(t) {
+                for &a in tri {
+                    start[a as usize + 1] += 1;
+                }
+            }
+        }
+        for v in 0..nv {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut out = vec![(0u32, 0u32); start[nv] as usize];
+        for (t, tri) in self.triangles.iter().enumerate() {
+            if self.is_proper(t) {
+                for c in 0..3 {
+                    let a = tri[c] as usize;
+                    out[fill[a] as usize] = (tri[(c + 1) % 3], 3 * t as u32 + c as u32);
+                    fill[a] += 1;
+                }
+            }
+        }
+        drop(fill);
+        // Pair every half-edge `a→b` with `a < b` with the one `b→a`; the pairing must use
+        // every half-edge once (a second `a→b` finds its reverse taken, a lone `b→a` stays
+        // unpaired).
+        let mut twin = vec![u32::MAX; 3 * n];
+        for a in 0..nv {
+            for i in start[a] as usize..start[a + 1] as usize {
+                let (b, h) = out[i];
+                if (b as usize) < a {
+                    continue;
+                }
+                let mut found = u32::MAX;
+                for &(x, g) in &out[start[b as usize] as usize..start[b as usize + 1] as usize] {
+                    if x as usize == a {
+                        if found != u32::MAX {
+                            return None; // b→a twice
+                        }
+                        found = g;
+                    }
+                }
+                if found == u32::MAX || twin[found as usize] != u32::MAX {
+                    return None; // boundary, or a→b twice
+                }
+                twin[h as usize] = found;
+                twin[found as usize] = h;
+            }
+        }
+        for t in 0..n {
+            if self.is_proper(t) && twin[3 * t..3 * t + 3].contains(&u32::MAX) {
+                return None;
+            }
+        }
+        let mut ids = vec![u32::MAX; n];
+        let mut count = 0u32;
+        let mut stack = Vec::new();
+        for t in 0..n {
+            if ids[t] != u32::MAX {
+                continue;
+            }
+            ids[t] = count;
+            stack.push(t as u32);
+            while let Some(u) = stack.pop() {
+                for &h in &twin[3 * u as usize..3 * u as usize + 3] {
+                    let v = h / 3;
+                    if h != u32::MAX && ids[v as usize] == u32::MAX {
+                        ids[v as usize] = count;
+                        stack.push(v);
+                    }
+                }
+            }
+            count += 1;
+        }
+        Some((count as usize, ids))
+    }
+
     /// Edge-connected components of the triangles (non-manifold edges connect too): the
     /// number of components and the component of each triangle, numbered in order of
     /// their lowest triangle index.
@@ -244,5 +336,58 @@ impl Topology {
             ids[t] = ids[root];
         }
         (count as usize, ids)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::primitives::{box_at, icosphere, union_of_disjoint};
+
+    fn check(mesh: &Mesh) {
+        let topo = Topology::new(mesh);
+        let fast = topo.closed_components();
+        assert_eq!(fast.is_some(), topo.is_closed());
+        if let Some(fast) = fast {
+            assert_eq!(fast, topo.components());
+        }
+    }
+
+    #[test]
+    fn closed_components_agrees_with_the_edge_queries() {
+        let a = box_at(DVec3::ZERO, DVec3::ONE);
+        let b = icosphere(2, 0.5);
+        let two = union_of_disjoint(&[a.clone(), {
+            let mut m = b.clone();
+            m.positions.iter_mut().for_each(|p| *p += DVec3::splat(3.0));
+            m
+        }]);
+        check(&a);
+        check(&b);
+        check(&two);
+        assert_eq!(
+            Topology::new(&two).closed_components().map(|c| c.0),
+            Some(2)
+        );
+        // Open: one triangle removed.
+        let mut open = b.clone();
+        open.indices.pop();
+        open.surfaces.pop();
+        check(&open);
+        // Inconsistent: one triangle flipped.
+        let mut flipped = b.clone();
+        flipped.indices[3].swap(0, 1);
+        check(&flipped);
+        // Non-manifold: a face doubled.
+        let mut doubled = b;
+        let t = doubled.indices[0];
+        doubled.indices.push([t[0], t[2], t[1]]);
+        doubled.surfaces.push(doubled.surfaces[0]);
+        check(&doubled);
+        // A degenerate triangle is ignored by the edge test and is its own component.
+        let mut degenerate = a;
+        degenerate.indices.push([0, 0, 1]);
+        degenerate.surfaces.push(degenerate.surfaces[0]);
+        check(&degenerate);
     }
 }

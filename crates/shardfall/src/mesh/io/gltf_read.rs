@@ -540,7 +540,7 @@ impl Accessors<'_> {
                         .checked_mul(stride)
                         .and_then(|s| s.checked_add(offset)?.checked_add(elem)),
                 };
-                if !needed.is_some_and(|n| n <= bytes.len()) {
+                if needed.is_none_or(|n| n > bytes.len()) {
                     return Err(what("runs past the end of its buffer view"));
                 }
                 let mut out = Vec::with_capacity(total);

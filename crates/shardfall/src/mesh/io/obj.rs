@@ -207,9 +207,7 @@ pub(super) fn read(bytes: &[u8], stem: &str) -> Result<Vec<LoadedNode>, IoError>
                 let before = current.indices.len();
                 fan(&polygon, &mut current.indices);
                 let added = current.indices.len() - before;
-                current
-                    .surfaces
-                    .extend(std::iter::repeat(surface).take(added));
+                current.surfaces.extend(std::iter::repeat_n(surface, added));
             }
             "o" | "g" => {
                 let name: Vec<&str> = tokens.collect();
