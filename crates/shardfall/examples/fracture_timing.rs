@@ -1,6 +1,6 @@
 //! Development harness: fractures a mesh file `ITERS` times with a concrete (or wood)
 //! pattern of N cells and prints timing, volume error, closedness and an output digest.
-//! `scratch MESH CELLS [concrete|wood]`; `SHARDFALL_PROFILE=1` adds stage times.
+//! `fracture_timing MESH CELLS [concrete|wood]`; `SHARDFALL_PROFILE=1` adds stage times.
 use glam::DVec3;
 use shardfall::prelude::*;
 use std::time::Instant;
