@@ -12,7 +12,7 @@
 //! vertices canonical.
 
 use super::FractureError;
-use crate::math::exact::{plane_vertex_f64, sign_plane_vertex, IPlane};
+use crate::math::exact::{det3_f64, plane_vertex_f64, sign_plane_vertex, IPlane};
 use crate::pattern::Pattern;
 use std::collections::{HashMap, VecDeque};
 
@@ -258,26 +258,12 @@ fn vertex_with_error(planes: &[IPlane], def: [u32; 3]) -> ([f64; 3], [f64; 3]) {
         for r in 0..3 {
             m[r][k] = d[r];
         }
-        let (num, bound) = det3_bound(m[0], m[1], m[2]);
+        let (num, bound) = det3_f64(m[0], m[1], m[2]);
         let p = num / df;
         pos[k] = p;
         err[k] = (bound + num.abs() * 4.0 * f64::EPSILON) / df.abs() + p.abs() * 4.0 * f64::EPSILON;
     }
     (pos, err)
-}
-
-fn det3_bound(r0: [f64; 3], r1: [f64; 3], r2: [f64; 3]) -> (f64, f64) {
-    let t = [
-        r0[0] * r1[1] * r2[2],
-        -r0[0] * r1[2] * r2[1],
-        -r0[1] * r1[0] * r2[2],
-        r0[1] * r1[2] * r2[0],
-        r0[2] * r1[0] * r2[1],
-        -r0[2] * r1[1] * r2[0],
-    ];
-    let sum: f64 = t.iter().sum();
-    let mag: f64 = t.iter().map(|x| x.abs()).sum();
-    (sum, mag * 16.0 * f64::EPSILON)
 }
 
 #[derive(Clone)]

@@ -202,7 +202,8 @@ pub(crate) fn sign_det_pq1(p: &[i128; 3], q: &[i128; 3]) -> i8 {
     }
 }
 
-fn det3_f64(r0: [f64; 3], r1: [f64; 3], r2: [f64; 3]) -> (f64, f64) {
+/// A 3×3 determinant in `f64` and a bound on its rounding error.
+pub(crate) fn det3_f64(r0: [f64; 3], r1: [f64; 3], r2: [f64; 3]) -> (f64, f64) {
     let t = [
         r0[0] * r1[1] * r2[2],
         -r0[0] * r1[2] * r2[1],
