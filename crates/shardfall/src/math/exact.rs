@@ -36,7 +36,11 @@ impl IPlane {
     /// The sign of `n·δ`: the side a point exactly on the plane is pushed to.
     #[inline]
     pub fn lex_sign(&self) -> i8 {
-        lex_sign3(self.n[0].signum(), self.n[1].signum(), self.n[2].signum())
+        lex_sign_i128(
+            i128::from(self.n[0]),
+            i128::from(self.n[1]),
+            i128::from(self.n[2]),
+        )
     }
 
     /// The same plane reduced by the gcd of its coefficients, first non-zero normal
@@ -84,17 +88,6 @@ fn gcd_u128(mut a: u128, mut b: u128) -> u128 {
         b = t;
     }
     a
-}
-
-#[inline]
-fn lex_sign3(a: i64, b: i64, c: i64) -> i8 {
-    if a != 0 {
-        a.signum() as i8
-    } else if b != 0 {
-        b.signum() as i8
-    } else {
-        c.signum() as i8
-    }
 }
 
 /// `v as f64`, correctly rounded like the cast, but through the one-instruction `i64`
