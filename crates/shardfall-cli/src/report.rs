@@ -68,6 +68,7 @@ fn stats(s: &FractureStats) -> Value {
         "caps": s.caps,
         "cap_fallbacks": s.cap_fallbacks,
         "degenerate_dropped": s.degenerate_dropped,
+        "reversed_pairs_dropped": s.reversed_pairs_dropped,
     })
 }
 

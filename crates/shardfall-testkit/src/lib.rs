@@ -21,6 +21,7 @@
 mod cells;
 mod check;
 mod data;
+pub mod fuzz;
 pub mod fixtures;
 
 pub use cells::{check_bond_areas, check_inside_cell, check_shared_vertices, point_in_cell};

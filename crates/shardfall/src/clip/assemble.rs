@@ -256,6 +256,7 @@ impl Cut<'_> {
             cap_fallbacks: fallbacks,
             cap_failures: failures,
             degenerate_dropped: self.degenerate,
+            reversed_pairs_dropped: self.reversed_dropped,
         };
         Ok((FragmentSet { fragments, bonds }, stats))
     }

@@ -137,8 +137,12 @@ impl Cut<'_> {
             self.grid.iter().for_each(|g| extend(0, g));
         } else {
             for (t, tri) in self.topo.triangles.iter().enumerate() {
+                let k = self.comp_of_tri[t];
+                if k == super::cut::DROPPED {
+                    continue;
+                }
                 for &v in tri {
-                    extend(self.comp_of_tri[t] as usize, &self.grid[v as usize]);
+                    extend(k as usize, &self.grid[v as usize]);
                 }
             }
         }

@@ -65,8 +65,10 @@ pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 pub(crate) enum Key {
     /// Welded mesh edge `(a < b)` × plane.
     Edge(u32, u32, u32),
-    /// Triangle × complex edge.
-    Tri(u32, u32),
+    /// Triangle (its welded corners, ascending) × complex edge. Keyed by the corners
+    /// rather than the triangle, so coincident triangles (a face and its reverse, as in
+    /// double-sided walls) share the point bit for bit.
+    Tri([u32; 3], u32),
     /// A complex vertex.
     Corner(u32),
 }
@@ -121,6 +123,9 @@ pub(crate) struct SurfTri {
     /// (most triangles; kept out of line so this stays small).
     pub attr: u32,
 }
+
+/// Component of an input triangle left out of the cut (one of a reversed pair).
+pub(crate) const DROPPED: u32 = u32::MAX;
 
 /// [`SurfTri::attr`] of a triangle copied whole.
 pub(crate) const WHOLE: u32 = u32::MAX;
@@ -178,6 +183,7 @@ pub(crate) struct Cut<'a> {
     pub clipped: usize,
     pub whole: usize,
     pub degenerate: usize,
+    pub reversed_dropped: usize,
     /// Every cell's planes (`cx.cells[c].planes[k]` at `cell_off[c] + k`) as `f64`
     /// `[n, d, err]`, oriented out of the cell, where `err` bounds the rounding error of
     /// `n·x + d` in `f64` at any mesh vertex: a value beyond `±err` has the exact sign.
@@ -202,6 +208,7 @@ struct ClipScratch {
     ears: Vec<[usize; 3]>,
     ear_idx: Vec<usize>,
     vals: Vec<(u32, [i128; 3])>,
+    tri_points: Vec<(u32, u32)>,
 }
 
 /// Per-triangle scratch: plane values at the three corners.
@@ -212,6 +219,8 @@ struct TriCtx {
     /// `x` as `f64` (exact: grid coordinates are below 2^53).
     xf: [[f64; 3]; 3],
     vals: Vec<(u32, [i128; 3])>,
+    /// Triangle × complex edge points this triangle has made, `(edge, pool id)`.
+    tri_points: Vec<(u32, u32)>,
 }
 
 impl TriCtx {
@@ -278,6 +287,7 @@ impl<'a> Cut<'a> {
             clipped: 0,
             whole: 0,
             degenerate: 0,
+            reversed_dropped: 0,
             cell_f64,
             cell_off,
             scratch: ClipScratch::default(),
@@ -387,6 +397,9 @@ impl<'a> Cut<'a> {
             return Ok(());
         }
         let comp = self.comp_of_tri[t as usize];
+        if comp == DROPPED {
+            return Ok(());
+        }
         let cells = w.map(|v| self.vertex_cell[v as usize]);
         if cells[0] == cells[1] && cells[1] == cells[2] {
             // Convex cells: a triangle with all corners in one cell lies inside it. Welded
@@ -408,7 +421,16 @@ impl<'a> Cut<'a> {
         let mut vals = std::mem::take(&mut sc.vals);
         vals.clear();
         let xf = x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
-        let mut ctx = TriCtx { t, w, x, xf, vals };
+        let mut tri_points = std::mem::take(&mut sc.tri_points);
+        tri_points.clear();
+        let mut ctx = TriCtx {
+            t,
+            w,
+            x,
+            xf,
+            vals,
+            tri_points,
+        };
         let (mut queue, mut visited) = (
             std::mem::take(&mut sc.queue),
             std::mem::take(&mut sc.visited),
@@ -448,6 +470,7 @@ impl<'a> Cut<'a> {
         sc.queue = queue;
         sc.visited = visited;
         sc.vals = ctx.vals;
+        sc.tri_points = ctx.tri_points;
         self.scratch = sc;
         Ok(())
     }
@@ -750,13 +773,25 @@ impl<'a> Cut<'a> {
                 let edge = self.find_edge(ctx, p, q)?;
                 let bary = tri_point_barycentric(&pv, &qv);
                 let attr = Attr::Bary(orig, bary);
-                let key = Key::Tri(ctx.t, edge);
-                if let Some(id) = self.pool.get(key) {
+                if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
                     return Ok((id, attr));
                 }
-                let [a, b, c] = ctx.w.map(|v| self.topo.welded_positions[v as usize]);
-                let pos = a * bary[0] + b * bary[1] + c * bary[2];
-                let id = self.pool.insert(key, pos);
+                // The position from the corners in ascending welded order, so every
+                // triangle on the same three vertices computes the same bits.
+                let mut order = [0usize, 1, 2];
+                order.sort_unstable_by_key(|&k| ctx.w[k]);
+                let key = Key::Tri(order.map(|k| ctx.w[k]), edge);
+                let id = match self.pool.get(key) {
+                    Some(id) => id,
+                    None => {
+                        let (sp, sq) = (order.map(|k| pv[k]), order.map(|k| qv[k]));
+                        let b = tri_point_barycentric(&sp, &sq);
+                        let [a, bb, c] =
+                            order.map(|k| self.topo.welded_positions[ctx.w[k] as usize]);
+                        self.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
+                    }
+                };
+                ctx.tri_points.push((edge, id));
                 // Which way the surface crosses the edge a→b: n_t·(n_P × n_Q) has the sign of
                 // det(P, Q, 1); the edge runs along ±(n_P × n_Q).
                 let den = sign_det_pq1(&pv, &qv);

@@ -56,6 +56,9 @@ pub struct FractureStats {
     pub cap_failures: usize,
     /// Triangles with repeated corners dropped from the input.
     pub degenerate_dropped: usize,
+    /// Triangles dropped because they come in exactly reversed pairs (a face and its
+    /// reverse on the same vertices bound no volume).
+    pub reversed_pairs_dropped: usize,
 }
 
 /// Why a fracture could not be done.
@@ -190,7 +193,7 @@ impl Fracturer {
         let t1 = std::time::Instant::now();
         let (grid, topo) = weld_on_grid(mesh, placement)?;
         // The one-pass test; the full report (slower) only to explain a failure.
-        let Some(components) = topo.closed_components() else {
+        let Some(analysis) = topo.closed_analysis() else {
             let report = topo.edge_report();
             return Err(FractureError::NotClosed {
                 boundary_edges: report.boundary_edges,
@@ -200,7 +203,13 @@ impl Fracturer {
         };
         let t2 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
+        let mut comp_of_tri = analysis.component;
+        for &t in &analysis.reversed_pairs {
+            comp_of_tri[t as usize] = super::cut::DROPPED;
+        }
+        let components = (analysis.count, comp_of_tri);
         let mut cut = Cut::new(&complex, mesh, &topo, components, grid, placement, options)?;
+        cut.reversed_dropped = analysis.reversed_pairs.len();
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();

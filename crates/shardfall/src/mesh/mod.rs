@@ -9,6 +9,7 @@
 //! bit-identical positions are the same point (vertices are routinely split at UV and
 //! normal seams by every file format). [`Topology`] holds that welded view.
 
+pub mod isosurface;
 pub mod primitives;
 mod topology;
 mod validate;
@@ -17,7 +18,7 @@ mod validate;
 pub mod io;
 
 pub use topology::NO_NEIGHBOR;
-pub use topology::{EdgeReport, Topology};
+pub use topology::{ClosedAnalysis, EdgeReport, Topology};
 pub use validate::{MeshError, ValidationReport};
 
 use glam::{DVec2, DVec3, Vec2, Vec3};

@@ -77,6 +77,18 @@ struct Side {
     forward: bool,
 }
 
+/// What [`Topology::closed_analysis`] finds in a closed mesh.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ClosedAnalysis {
+    /// Number of connected components.
+    pub count: usize,
+    /// Component of each triangle, numbered by lowest triangle.
+    pub component: Vec<u32>,
+    /// Triangles (ascending) that are the exact reverse of another triangle, both of the
+    /// pair listed.
+    pub reversed_pairs: Vec<u32>,
+}
+
 impl Topology {
     /// Welds `mesh` by exact position. Linear time: one probe sequence in an
     /// open-addressing table per vertex (a general hash map with its wide entries is
@@ -220,6 +232,14 @@ impl Topology {
     /// triangle, as `components` numbers them).
     #[must_use]
     pub fn closed_components(&self) -> Option<(usize, Vec<u32>)> {
+        self.closed_analysis().map(|c| (c.count, c.component))
+    }
+
+    /// [`Topology::closed_components`], plus the triangles that come in exactly reversed
+    /// pairs (a face and its reverse on the same three vertices: a zero-thickness sheet
+    /// or a doubled wall), which bound no volume and cancel.
+    #[must_use]
+    pub fn closed_analysis(&self) -> Option<ClosedAnalysis> {
         let nv = self.welded_positions.len();
         let n = self.triangles.len();
         // Half-edges by origin: `(to, 3 * triangle + corner)`.
@@ -297,7 +317,22 @@ impl Topology {
             }
             count += 1;
         }
-        Some((count as usize, ids))
+        // A triangle whose twins across two edges are the same triangle is the reverse of
+        // it (that triangle holds b→a and c→b, so it is (a, c, b)).
+        let mut reversed_pairs = Vec::new();
+        for t in 0..n {
+            if self.is_proper(t) {
+                let (u0, u1) = (twin[3 * t] / 3, twin[3 * t + 1] / 3);
+                if u0 == u1 {
+                    reversed_pairs.push(t as u32);
+                }
+            }
+        }
+        Some(ClosedAnalysis {
+            count: count as usize,
+            component: ids,
+            reversed_pairs,
+        })
     }
 
     /// Edge-connected components of the triangles (non-manifold edges connect too): the

@@ -472,3 +472,46 @@ fn bug_refracturing_a_fragment_by_the_same_pattern() {
             .unwrap_or_else(|e| panic!("icosphere, fragment {i} (cell {}): {e}", f.cell));
     }
 }
+
+/// A zero-thickness sheet (a triangle and its exact reverse) next to a cube: "closed" edge
+/// by edge, but it bounds nothing. The pair is dropped and counted; the cube fractures as
+/// if the sheet were not there, and every fragment is a proper closed manifold.
+#[test]
+fn reversed_pair_sheet_is_dropped() {
+    let mut mesh = cuboid(DVec3::splat(0.5));
+    let base = mesh.positions.len() as u32;
+    mesh.positions.extend([
+        DVec3::new(0.9, 0.0, 0.0),
+        DVec3::new(0.9, 0.6, 0.1),
+        DVec3::new(0.8, 0.1, 0.7),
+    ]);
+    mesh.indices.push([base, base + 1, base + 2]);
+    mesh.indices.push([base, base + 2, base + 1]);
+    mesh.surfaces.extend([SurfaceId::exterior(0); 2]);
+    let pattern = Pattern::concrete(16, 3, SitePacking::Uniform).unwrap();
+    let placement = Placement::random(3, DVec3::new(0.3, 0.1, 0.0), 0.9);
+    let mut fracturer = Fracturer::new();
+    let set = fracturer
+        .fracture(&mesh, &pattern, &placement, &FractureOptions::default())
+        .unwrap();
+    assert_eq!(fracturer.last_stats().reversed_pairs_dropped, 2);
+    let total: f64 = set.fragments.iter().map(|f| f.mass.volume).sum();
+    assert!((total - 1.0).abs() < 1e-12, "{total}");
+    for f in &set.fragments {
+        tk::check_closed_manifold(&f.mesh).unwrap();
+    }
+    // The same as the cube alone, bit for bit.
+    let alone = Fracturer::new()
+        .fracture(
+            &cuboid(DVec3::splat(0.5)),
+            &pattern,
+            &placement,
+            &FractureOptions::default(),
+        )
+        .unwrap();
+    assert_eq!(set.fragments.len(), alone.fragments.len());
+    for (a, b) in set.fragments.iter().zip(&alone.fragments) {
+        assert_eq!(a.mesh.indices, b.mesh.indices);
+        assert_eq!(a.mass.volume, b.mass.volume);
+    }
+}

@@ -84,7 +84,7 @@ fn density_scales_mass_only() {
 /// A regression value: it changes whenever the cutter's output changes in any bit
 /// (positions, triangulation, vertex order, fragment order, bonds, mass properties). When
 /// a change to the cutter is intended, check the other tests pass and update the value.
-const CUBE_DIGEST: &str = "01b082bd2c27c774659e4cc31d6cc3869955ad5747bf5645682a48a66b4a9175";
+const CUBE_DIGEST: &str = "7eae047af1a885f144419aaeb46ed751cd7d438f64b78ed02ccbab7e976981f9";
 
 #[test]
 fn pinned_digest_of_a_cube() {

@@ -1,0 +1,163 @@
+//! Fuzz harnesses: one function per target, shared by the cargo-fuzz targets in `fuzz/`
+//! and by the regression test that replays the inputs kept in `assets/tests/fuzz/`.
+//!
+//! Each harness takes arbitrary bytes, runs a parser or the fracture pipeline on them and
+//! panics when an invariant breaks: a panic inside the library, an `Ok` result that is not
+//! what the docs promise (a loaded mesh with out-of-range indices or NaN, a fragment that
+//! is not closed, volumes that do not add up), or an error that admits a bug
+//! ([`FractureError::Internal`]). Typed errors for bad input are the expected outcome of
+//! most inputs and pass.
+
+use crate::{check_closed_manifold, volume};
+use glam::DVec3;
+use shardfall::clip::{FractureError, FractureOptions, Fracturer};
+use shardfall::mesh::io::{load_bytes, Format, LoadedNode};
+use shardfall::mesh::Mesh;
+use shardfall::pattern::{Pattern, SitePacking};
+use shardfall::placement::Placement;
+
+/// Inputs larger than this are cut (the parsers are linear; big inputs only slow the
+/// fuzzer down).
+pub const MAX_INPUT: usize = 1 << 16;
+
+/// The fuzz targets, by name (`fuzz/fuzz_targets/<name>.rs`).
+pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+    ("gltf", gltf),
+    ("obj", obj),
+    ("ply", ply),
+    ("stl", stl),
+    ("pattern_json", pattern_json),
+    ("fracture_soup", fracture_soup),
+];
+
+fn clip(data: &[u8]) -> &[u8] {
+    &data[..data.len().min(MAX_INPUT)]
+}
+
+/// What every successfully loaded node must satisfy.
+fn check_nodes(nodes: &[LoadedNode]) {
+    assert!(!nodes.is_empty(), "load returned Ok with no nodes");
+    for node in nodes {
+        let m = &node.mesh;
+        let report = m
+            .validate()
+            .unwrap_or_else(|e| panic!("loaded node {:?} fails validation: {e}", node.name));
+        let _ = report;
+        assert_eq!(m.surfaces.len(), m.indices.len(), "one surface per triangle");
+    }
+}
+
+fn load_format(data: &[u8], format: Format) {
+    if let Ok(nodes) = load_bytes(clip(data), format, "fuzz") {
+        check_nodes(&nodes);
+    }
+}
+
+/// glTF: the bytes as a `.glb`, and (when they are UTF-8) as a `.gltf`.
+pub fn gltf(data: &[u8]) {
+    load_format(data, Format::Glb);
+    if std::str::from_utf8(clip(data)).is_ok() {
+        load_format(data, Format::Gltf);
+    }
+}
+
+/// Wavefront OBJ.
+pub fn obj(data: &[u8]) {
+    load_format(data, Format::Obj);
+}
+
+/// PLY (ASCII and binary).
+pub fn ply(data: &[u8]) {
+    load_format(data, Format::Ply);
+}
+
+/// STL (ASCII and binary).
+pub fn stl(data: &[u8]) {
+    load_format(data, Format::Stl);
+}
+
+/// The pattern JSON reader; a pattern it accepts must survive a write/read round trip
+/// bit for bit.
+pub fn pattern_json(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(clip(data)) else {
+        return;
+    };
+    if let Ok(p) = Pattern::from_json(text) {
+        let again = Pattern::from_json(&p.to_json()).expect("a written pattern reads back");
+        assert_eq!(p, again, "pattern JSON round trip changed the pattern");
+    }
+}
+
+/// A triangle soup decoded from bytes: a palette of up to 32 vertices on a coarse grid
+/// (so vertices are shared and closed shapes happen), then triangles as palette indices.
+///
+/// Layout: byte 0 = palette size, then 3 bytes per palette vertex (each coordinate a
+/// multiple of 1/8 in [−2, 2)), then 3 bytes per triangle (indices modulo the palette size).
+#[must_use]
+pub fn decode_soup(data: &[u8]) -> Option<Mesh> {
+    let (&n, rest) = data.split_first()?;
+    let n = usize::from(n % 32) + 1;
+    if rest.len() < 3 * n {
+        return None;
+    }
+    let (palette, tris) = rest.split_at(3 * n);
+    let positions: Vec<DVec3> = palette
+        .chunks_exact(3)
+        .map(|c| {
+            let f = |b: u8| f64::from(i16::from(b as i8) / 8) / 8.0;
+            DVec3::new(f(c[0]), f(c[1]), f(c[2]))
+        })
+        .collect();
+    let indices: Vec<[u32; 3]> = tris
+        .chunks_exact(3)
+        .take(256)
+        .map(|c| [c[0], c[1], c[2]].map(|i| u32::from(i) % n as u32))
+        .collect();
+    if indices.is_empty() {
+        return None;
+    }
+    Some(Mesh::new(positions, indices))
+}
+
+/// Decodes a soup ([`decode_soup`]) and fractures it with a 12-cell pattern placed by the
+/// last byte. Closed soups must fracture into closed fragments whose volumes add up to the
+/// soup's; open ones must give a typed error.
+pub fn fracture_soup(data: &[u8]) {
+    let data = clip(data);
+    let Some(mesh) = decode_soup(data) else {
+        return;
+    };
+    let seed = u64::from(*data.last().unwrap_or(&0));
+    let pattern = Pattern::concrete(12, seed, SitePacking::Uniform).expect("12-cell pattern");
+    let at = DVec3::new(0.1, -0.05, 0.07) * (seed as f64 / 255.0);
+    let placement = Placement::random(seed, at, 1.0);
+    let mut fracturer = Fracturer::new();
+    match fracturer.fracture(&mesh, &pattern, &placement, &FractureOptions::default()) {
+        Ok(set) => {
+            // Self-overlapping input (coplanar faces folded over each other) can leave a
+            // cap whose outline does not close; the cutter counts those, and only then may
+            // a fragment be open.
+            let cap_failures = fracturer.last_stats().cap_failures;
+            let mut total = 0.0;
+            for (k, f) in set.fragments.iter().enumerate() {
+                if let Err(e) = check_closed_manifold(&f.mesh) {
+                    assert!(
+                        cap_failures > 0,
+                        "fragment {k} (cell {}) is not closed: {e}",
+                        f.cell
+                    );
+                }
+                assert!(f.mass.volume.is_finite(), "fragment {k}: volume not finite");
+                total += volume(&f.mesh);
+            }
+            let v = mesh.signed_volume();
+            let scale = mesh.area().max(1e-12).powf(1.5);
+            assert!(
+                cap_failures > 0 || (total - v).abs() <= 1e-9 * scale.max(v.abs()),
+                "fragment volumes {total} do not add up to the soup's {v}"
+            );
+        }
+        Err(FractureError::Internal(msg)) => panic!("internal error: {msg}"),
+        Err(_) => {}
+    }
+}
