@@ -26,3 +26,6 @@ elif ! bash benches/setup.sh; then
 else
     bash benches/oracle_test.sh
 fi
+
+step "fuzzing (bounded: FUZZ_SECONDS per target)"
+FUZZ_SECONDS="${FUZZ_SECONDS:-15}" bash scripts/fuzz.sh
