@@ -27,6 +27,7 @@ pub mod math;
 pub mod mesh;
 pub mod pattern;
 pub mod placement;
+pub mod repair;
 
 /// The types most programs need.
 pub mod prelude {

@@ -13,6 +13,6 @@ mod caps;
 mod complex;
 mod cut;
 mod cutter;
-mod triangulate;
+pub(crate) mod triangulate;
 
 pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer};

@@ -1,0 +1,685 @@
+//! Repair of real-world meshes (scans, city models, trees) before fracture: weld, drop
+//! degenerate and duplicate triangles, make the surface manifold, orient it, fill holes.
+//!
+//! ```
+//! use shardfall::repair::{repair, RepairOptions};
+//!
+//! // A box with one of its twelve triangles missing, and every vertex duplicated.
+//! let cube = shardfall::mesh::primitives::cuboid(glam::DVec3::splat(0.5));
+//! let mut soup = shardfall::mesh::Mesh::default();
+//! for t in 1..cube.triangle_count() {
+//!     let base = soup.positions.len() as u32;
+//!     soup.positions.extend(cube.triangle(t));
+//!     soup.indices.push([base, base + 1, base + 2]);
+//!     soup.surfaces.push(cube.surfaces[t]);
+//! }
+//! let (fixed, report) = repair(&soup, &RepairOptions::default()).unwrap();
+//! assert!(report.closed_after);
+//! assert_eq!(report.holes_filled, 1);
+//! assert!((fixed.signed_volume() - 1.0).abs() < 1e-12);
+//! ```
+//!
+//! The stages, in order (each counted in the [`RepairReport`]):
+//!
+//! 1. **Validate** the buffers ([`Mesh::validate`]); a mesh that is already closed and
+//!    consistently oriented (exact-position weld, [`Topology::closed_components`]) is
+//!    returned unchanged, bit for bit, except that triangles with two corners at one
+//!    position (which closedness ignores) are dropped.
+//! 2. **Weld** positions within `weld_tolerance × bounding-box diagonal` (grid hashing,
+//!    greedy clusters in vertex order: a vertex joins the lowest-numbered earlier cluster
+//!    leader within the tolerance, and takes its position). Vertex indices, normals and
+//!    UVs are kept; only positions are snapped, so UV seams survive.
+//! 3. **Drop** triangles with a repeated welded corner or exactly zero area, and
+//!    duplicates (same three welded corners). Two copies with opposite orientation are a
+//!    zero-volume sheet (the shared wall of two boxes) and are both dropped.
+//! 4. **Manifold**: on an edge with more than two triangles, the triangles are sorted by
+//!    angle around the edge and glued in pairs of neighbours, preferring pairs that
+//!    enclose a solid's interior between them (so two boxes sharing an edge become two
+//!    closed boxes). Vertices are then split into one vertex per fan of glued triangles
+//!    (bow-ties come apart). Positions are not moved: the split copies share the
+//!    position, so the result is manifold *per component* ([`Repaired::triangle_components`]).
+//! 5. **Orient** each component by a breadth-first walk over glued edges, keeping the
+//!    input orientation of the majority; a glue that cannot be made consistent
+//!    (non-orientable surfaces) is cut and counted.
+//! 6. **Fill holes**: boundary loops are split at repeated positions into simple loops
+//!    and each loop of up to `max_hole_edges` edges is triangulated without new
+//!    vertices (see [`RepairReport::holes_left_open`] for what stays open and why).
+//! 7. **Outward**: a component whose signed volume (after filling) is negative is
+//!    flipped. Open components are judged the same way; one whose volume is negligible
+//!    (a leaf card) keeps its majority orientation.
+//!
+//! Linear time apart from sorting small groups and the bounded hole triangulation.
+
+mod check;
+mod fill;
+mod surface;
+mod weld;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::mesh::{Mesh, MeshError, SurfaceId, Topology};
+
+/// Options of [`repair`]. Build with [`RepairOptions::default`] and the `with_*` methods.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct RepairOptions {
+    /// Weld distance as a fraction of the mesh's bounding-box diagonal. Default `1e-6`
+    /// (a micrometre on a 1 m object, a millimetre on a 1 km tile): absorbs exporter
+    /// noise and float32 round trips without merging real features. Values below
+    /// `1e-12` (and non-finite values) weld by exact position only.
+    pub weld_tolerance: f64,
+    /// Fill holes (default true). When false, the mesh is welded, cleaned, made manifold
+    /// and oriented, and holes stay open.
+    pub fill_holes: bool,
+    /// Largest hole, in boundary edges, that is filled. Default 1000; `usize::MAX` fills
+    /// every hole. Larger holes are left open (reported as `too_large`): on a scan
+    /// they are usually the open base, on a terrain tile its outer border.
+    pub max_hole_edges: usize,
+}
+
+impl Default for RepairOptions {
+    fn default() -> Self {
+        RepairOptions {
+            weld_tolerance: 1e-6,
+            fill_holes: true,
+            max_hole_edges: 1000,
+        }
+    }
+}
+
+impl RepairOptions {
+    /// With this weld tolerance (relative to the bounding-box diagonal).
+    #[must_use]
+    pub fn with_weld_tolerance(mut self, weld_tolerance: f64) -> Self {
+        self.weld_tolerance = weld_tolerance;
+        self
+    }
+
+    /// With hole filling on or off.
+    #[must_use]
+    pub fn with_fill_holes(mut self, fill_holes: bool) -> Self {
+        self.fill_holes = fill_holes;
+        self
+    }
+
+    /// With this largest filled hole (boundary edges; `usize::MAX` for all).
+    #[must_use]
+    pub fn with_max_hole_edges(mut self, max_hole_edges: usize) -> Self {
+        self.max_hole_edges = max_hole_edges;
+        self
+    }
+}
+
+/// Why a mesh cannot be repaired into anything usable.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RepairError {
+    /// The object has no triangles or no vertices. Check that the right file or node
+    /// was loaded.
+    #[error("{object}: mesh is empty (no triangles or no vertices)")]
+    Empty {
+        /// The object's name.
+        object: String,
+    },
+    /// Nothing is left after welding and dropping degenerate and duplicate triangles.
+    /// `reason` says which stage removed the last triangle; check the units (a weld
+    /// tolerance larger than the object) and the index buffer.
+    #[error("{object}: no triangles left after repair: {reason}")]
+    NoTrianglesLeft {
+        /// The object's name.
+        object: String,
+        /// What removed the triangles.
+        reason: String,
+    },
+    /// The buffers are unusable (NaN or infinite positions, indices out of range,
+    /// attribute lengths). Fix the exporter or the transform.
+    #[error("{object}: invalid mesh")]
+    Mesh {
+        /// The object's name.
+        object: String,
+        /// The validation error.
+        #[source]
+        source: MeshError,
+    },
+}
+
+/// Holes that stay open, by reason.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct OpenHoles {
+    /// More boundary edges than [`RepairOptions::max_hole_edges`].
+    pub too_large: usize,
+    /// The loop bounds a sheet rather than a hole: the patch would face against the
+    /// surface around it (a leaf card, a single wall, the border of a terrain tile).
+    /// Filling it would make a zero-volume double sheet; shell mode thickens these.
+    pub sheet: usize,
+    /// The loop has no area to fill (its points are collinear or coincide).
+    pub degenerate: usize,
+    /// Hole filling was switched off ([`RepairOptions::fill_holes`]).
+    pub not_requested: usize,
+    /// The boundary could not be followed into a loop (left over from a non-manifold
+    /// configuration the pairing could not resolve).
+    pub broken: usize,
+}
+
+impl OpenHoles {
+    /// Total number of holes left open.
+    #[must_use]
+    pub fn total(&self) -> usize {
+        self.too_large + self.sheet + self.degenerate + self.not_requested + self.broken
+    }
+}
+
+/// What [`repair`] did, in counts. Serialized into the `prepare` and `fracture` reports.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RepairReport {
+    /// The object's name.
+    pub object: String,
+    /// Triangles in the input.
+    pub triangles_in: usize,
+    /// Vertices in the input.
+    pub vertices_in: usize,
+    /// Triangles in the output.
+    pub triangles_out: usize,
+    /// Vertices in the output.
+    pub vertices_out: usize,
+    /// The input was already closed and consistently oriented and was returned
+    /// unchanged, bit for bit (every other count is then zero). Closed input with
+    /// triangles that repeat a position loses only those (`degenerate_dropped`).
+    pub unchanged: bool,
+    /// The input was already closed and consistently oriented: nothing but triangles
+    /// with repeated positions was touched (collinear slivers that take part in the
+    /// closed surface are kept).
+    pub already_closed: bool,
+    /// The absolute weld distance used (tolerance × bounding-box diagonal).
+    pub weld_distance: f64,
+    /// Distinct positions snapped onto another one within the weld distance.
+    pub vertices_welded: usize,
+    /// Triangles with a repeated welded corner or zero area, dropped.
+    pub degenerate_dropped: usize,
+    /// Extra copies of a triangle (same welded corners and orientation), dropped.
+    pub duplicates_dropped: usize,
+    /// Pairs of oppositely oriented copies (zero-volume sheets), both dropped.
+    pub opposite_pairs_dropped: usize,
+    /// Edges with more than two triangles before repair; each was split into pairs.
+    pub non_manifold_edges_found: usize,
+    /// Extra vertex copies made so that every vertex has one fan of triangles
+    /// (non-manifold edges and bow-tie vertices split).
+    pub vertices_split: usize,
+    /// Connected components of the repaired surface.
+    pub components: usize,
+    /// Triangles whose orientation was reversed to agree with their component.
+    pub triangles_flipped: usize,
+    /// Components reversed as a whole to face outward.
+    pub components_flipped: usize,
+    /// Glued edges that could not be made consistent (non-orientable surfaces) and were
+    /// cut open instead.
+    pub non_orientable_edges: usize,
+    /// Boundary loops found (after splitting figure-eight loops at repeated positions).
+    pub holes_found: usize,
+    /// Holes filled.
+    pub holes_filled: usize,
+    /// Triangles added by filling holes.
+    pub fill_triangles: usize,
+    /// Holes filled by the fallback (ear clipping on the best-fit plane) because the
+    /// loop was too large for the minimal-area triangulation and its projection was not
+    /// simple: closed, but the patch may fold.
+    pub fallback_fills: usize,
+    /// Holes left open, by reason.
+    pub holes_left_open: OpenHoles,
+    /// Triangles dropped because they would have used an edge a second time in the same
+    /// direction, or a third time, within their component: one of two triangles whose
+    /// glue was cut on a non-orientable surface, a side left over at a non-manifold
+    /// edge, a fallback patch triangle on an existing edge.
+    pub conflicts_dropped: usize,
+    /// Boundary edges (used by one triangle, by position) before repair.
+    pub boundary_edges_before: usize,
+    /// Boundary edges after repair.
+    pub boundary_edges_after: usize,
+    /// Edges with more than two triangles (by position) after repair: they join
+    /// components that touch along an edge and are manifold on their own.
+    pub non_manifold_edges_after: usize,
+    /// Components that are closed, oriented 2-manifolds on their own.
+    pub components_closed: usize,
+    /// The whole output is a closed, consistently oriented 2-manifold (by position:
+    /// every edge used once in each direction, every vertex one fan), as fracture needs.
+    pub closed_after: bool,
+}
+
+impl std::fmt::Display for RepairReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let state = if self.closed_after {
+            "closed"
+        } else if self.components_closed == self.components {
+            "closed per component"
+        } else {
+            "open"
+        };
+        writeln!(
+            f,
+            "{}: {} → {} triangles, {} → {} vertices, {state}",
+            self.object, self.triangles_in, self.triangles_out, self.vertices_in, self.vertices_out
+        )?;
+        if self.unchanged {
+            return writeln!(f, "  already closed and oriented: unchanged");
+        }
+        if self.already_closed {
+            return writeln!(
+                f,
+                "  already closed and oriented: {} triangles with repeated positions dropped",
+                self.degenerate_dropped
+            );
+        }
+        writeln!(
+            f,
+            "  welded {} positions (distance {:.3e}); dropped {} degenerate, {} duplicate, {} opposite pairs",
+            self.vertices_welded,
+            self.weld_distance,
+            self.degenerate_dropped,
+            self.duplicates_dropped,
+            self.opposite_pairs_dropped
+        )?;
+        writeln!(
+            f,
+            "  {} non-manifold edges split ({} vertex copies); {} components, {} triangles and {} components flipped, {} non-orientable edges cut",
+            self.non_manifold_edges_found,
+            self.vertices_split,
+            self.components,
+            self.triangles_flipped,
+            self.components_flipped,
+            self.non_orientable_edges
+        )?;
+        let open = &self.holes_left_open;
+        writeln!(
+            f,
+            "  holes: {} found, {} filled ({} triangles, {} by fallback), {} open ({} too large, {} sheets, {} degenerate, {} not requested, {} broken); {} conflicting triangles dropped",
+            self.holes_found,
+            self.holes_filled,
+            self.fill_triangles,
+            self.fallback_fills,
+            open.total(),
+            open.too_large,
+            open.sheet,
+            open.degenerate,
+            open.not_requested,
+            open.broken,
+            self.conflicts_dropped
+        )?;
+        writeln!(
+            f,
+            "  boundary edges {} → {}; non-manifold edges after {}; {} of {} components closed",
+            self.boundary_edges_before,
+            self.boundary_edges_after,
+            self.non_manifold_edges_after,
+            self.components_closed,
+            self.components
+        )
+    }
+}
+
+/// The result of [`repair_object`]: the mesh, what was done, and its components.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Repaired {
+    /// The repaired mesh. Kept triangles are in input order (some reversed), fill
+    /// triangles follow; unused vertices are removed, the others keep their attributes
+    /// (positions snapped by the weld).
+    pub mesh: Mesh,
+    /// What was done.
+    pub report: RepairReport,
+    /// The component of every triangle of `mesh` (0-based, by lowest triangle). Each
+    /// component is manifold on its own even where components touch along an edge or
+    /// at a vertex, so a component whose report says closed can be fractured alone.
+    pub triangle_components: Vec<u32>,
+}
+
+impl Repaired {
+    /// One mesh per component (in component order), each with the attributes and
+    /// materials of the whole.
+    #[must_use]
+    pub fn component_meshes(&self) -> Vec<Mesh> {
+        let count = self
+            .triangle_components
+            .iter()
+            .map(|&c| c as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut out: Vec<Mesh> = (0..count)
+            .map(|_| Mesh {
+                positions: self.mesh.positions.clone(),
+                normals: self.mesh.normals.clone(),
+                uvs: self.mesh.uvs.clone(),
+                indices: Vec::new(),
+                surfaces: Vec::new(),
+                materials: self.mesh.materials.clone(),
+            })
+            .collect();
+        for (t, &c) in self.triangle_components.iter().enumerate() {
+            out[c as usize].indices.push(self.mesh.indices[t]);
+            out[c as usize].surfaces.push(self.mesh.surfaces[t]);
+        }
+        for m in &mut out {
+            m.compact();
+        }
+        out
+    }
+}
+
+/// Repairs `mesh` (named `"mesh"` in errors); see [`repair_object`].
+///
+/// # Errors
+/// As [`repair_object`].
+pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport), RepairError> {
+    let r = repair_object("mesh", mesh, opts)?;
+    Ok((r.mesh, r.report))
+}
+
+/// Repairs the object `name`: weld, clean, make manifold, orient, fill holes (see the
+/// module docs). Never panics on caller data; adds no vertices, so the output has no
+/// value the input did not have.
+///
+/// # Errors
+/// [`RepairError::Empty`] for a mesh without triangles or vertices,
+/// [`RepairError::Mesh`] for unusable buffers (NaN, bad indices, attribute lengths),
+/// [`RepairError::NoTrianglesLeft`] when every triangle is degenerate or a duplicate.
+pub fn repair_object(
+    name: &str,
+    mesh: &Mesh,
+    opts: &RepairOptions,
+) -> Result<Repaired, RepairError> {
+    let object = name.to_string();
+    match mesh.validate() {
+        Ok(_) => {}
+        Err(MeshError::Empty) => return Err(RepairError::Empty { object }),
+        Err(MeshError::NoTrianglesLeft) => {
+            return Err(RepairError::NoTrianglesLeft {
+                object,
+                reason: "every triangle is degenerate (repeated or collinear corners)".into(),
+            })
+        }
+        Err(source) => return Err(RepairError::Mesh { object, source }),
+    }
+    let mut report = RepairReport {
+        object,
+        triangles_in: mesh.triangle_count(),
+        vertices_in: mesh.positions.len(),
+        ..Default::default()
+    };
+
+    let topo = Topology::new(mesh);
+    if let Some((count, ids)) = topo.closed_components() {
+        // Closed input: returned as is, so repair never changes what fracture would do,
+        // except for triangles with two corners at one position, which closedness
+        // ignores (the components of the others do not change).
+        let mut out = mesh.clone();
+        let keep: Vec<bool> = topo
+            .triangles
+            .iter()
+            .map(|&[a, b, c]| a != b && b != c && a != c)
+            .collect();
+        let mut components = Vec::with_capacity(ids.len());
+        for (t, &k) in keep.iter().enumerate() {
+            if k {
+                components.push(ids[t]);
+            }
+        }
+        report.degenerate_dropped = out.drop_degenerate();
+        report.already_closed = true;
+        report.unchanged = report.degenerate_dropped == 0;
+        // Renumber the components (one per dropped triangle disappears).
+        let mut renumber = vec![u32::MAX; count];
+        let mut next = 0u32;
+        for c in &mut components {
+            if renumber[*c as usize] == u32::MAX {
+                renumber[*c as usize] = next;
+                next += 1;
+            }
+            *c = renumber[*c as usize];
+        }
+        report.triangles_out = out.triangle_count();
+        report.vertices_out = out.positions.len();
+        report.components = next as usize;
+        report.components_closed = next as usize;
+        report.closed_after = true;
+        return Ok(Repaired {
+            mesh: out,
+            report,
+            triangle_components: components,
+        });
+    }
+
+    // 2. Weld.
+    let (lo, hi) = mesh.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
+    let diag = (hi - lo).length();
+    let distance = opts.weld_tolerance * diag;
+    let distance = if opts.weld_tolerance >= 1e-12 && distance.is_finite() {
+        distance
+    } else {
+        0.0
+    };
+    report.weld_distance = distance;
+    let welded = weld::weld(&topo, distance);
+    report.vertices_welded = topo.welded_positions.len() - welded.positions.len();
+    let wpos = &welded.positions;
+    let wid: Vec<u32> = topo
+        .weld
+        .iter()
+        .map(|&e| welded.cluster[e as usize])
+        .collect();
+    let tri_w: Vec<[u32; 3]> = mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| wid[i as usize]))
+        .collect();
+    report.boundary_edges_before = check::check(&topo.triangles, None, topo.welded_positions.len())
+        .global
+        .boundary;
+
+    // 3. Degenerate and duplicate triangles.
+    let mut keep: Vec<bool> = tri_w
+        .iter()
+        .map(|&[a, b, c]| {
+            if a == b || b == c || a == c {
+                return false;
+            }
+            let (pa, pb, pc) = (wpos[a as usize], wpos[b as usize], wpos[c as usize]);
+            (pb - pa).cross(pc - pa) != DVec3::ZERO
+        })
+        .collect();
+    report.degenerate_dropped = keep.iter().filter(|k| !**k).count();
+    let dup = surface::drop_duplicates(&tri_w, &mut keep, wpos.len());
+    report.duplicates_dropped = dup.same;
+    report.opposite_pairs_dropped = dup.opposite_pairs;
+    let kept: Vec<u32> = (0..tri_w.len() as u32)
+        .filter(|&t| keep[t as usize])
+        .collect();
+    if kept.is_empty() {
+        let reason = if dup.same + 2 * dup.opposite_pairs > 0 {
+            "every triangle is degenerate or cancels against an oppositely oriented copy"
+        } else {
+            "every triangle is degenerate after welding"
+        };
+        return Err(RepairError::NoTrianglesLeft {
+            object: report.object,
+            reason: format!("{reason} (weld distance {distance:e})"),
+        });
+    }
+
+    // 4.–5. Manifold gluing, orientation, split vertices.
+    let tris: Vec<[u32; 3]> = kept.iter().map(|&t| tri_w[t as usize]).collect();
+    let surf = surface::Surface::build(&tris, wpos);
+    report.non_manifold_edges_found = surf.non_manifold_edges;
+    report.non_orientable_edges = surf.non_orientable;
+    report.triangles_flipped = surf.flip.iter().filter(|f| **f).count();
+    report.vertices_split = surf.split_count;
+
+    // 6. Holes.
+    let loops = surf.boundary_loops();
+    let mut patches: Vec<fill::Patch> = Vec::new();
+    report.holes_found = loops.holes.len();
+    report.holes_left_open.broken = loops.broken;
+    for hole in &loops.holes {
+        if !opts.fill_holes {
+            report.holes_left_open.not_requested += 1;
+            continue;
+        }
+        if hole.len() > opts.max_hole_edges {
+            report.holes_left_open.too_large += 1;
+            continue;
+        }
+        match fill::fill(hole, &surf, wpos) {
+            Ok(p) => {
+                report.holes_filled += 1;
+                report.fill_triangles += p.triangles.len();
+                report.fallback_fills += usize::from(p.fallback);
+                patches.push(p);
+            }
+            Err(fill::Open::Sheet) => report.holes_left_open.sheet += 1,
+            Err(fill::Open::Degenerate) => report.holes_left_open.degenerate += 1,
+        }
+    }
+
+    // 7. Candidates: kept triangles as oriented by the walk, then the patches.
+    let total = tris.len() + report.fill_triangles;
+    let mut cand_w: Vec<[u32; 3]> = Vec::with_capacity(total);
+    let mut cand_idx: Vec<[u32; 3]> = Vec::with_capacity(total);
+    let mut cand_surface: Vec<SurfaceId> = Vec::with_capacity(total);
+    let mut cand_comp: Vec<u32> = Vec::with_capacity(total);
+    for (k, &t) in kept.iter().enumerate() {
+        let [i0, i1, i2] = mesh.indices[t as usize];
+        cand_w.push(surf.oriented(k));
+        cand_idx.push(if surf.flip[k] {
+            [i0, i2, i1]
+        } else {
+            [i0, i1, i2]
+        });
+        cand_surface.push(mesh.surfaces[t as usize]);
+        cand_comp.push(surf.component[k]);
+    }
+    for p in &patches {
+        let surface = mesh.surfaces[kept[p.surface_of as usize] as usize];
+        for tri in &p.triangles {
+            cand_w.push(tri.map(|s| surf.split_w[s as usize]));
+            cand_idx.push(tri.map(|s| {
+                let (t, k) = surf.corner_of_split(s);
+                mesh.indices[kept[t as usize] as usize][k as usize]
+            }));
+            cand_surface.push(surface);
+            cand_comp.push(p.component);
+        }
+    }
+
+    // What is left non-manifold within a component (a glue cut on a non-orientable
+    // surface, a side left over at a non-manifold edge, a fallback patch on an existing
+    // edge): triangles kept greedily in order, each directed edge once per component.
+    let ncomp = surf.component_count;
+    let mut alive = vec![true; cand_w.len()];
+    let pre = check::check(&cand_w, Some((&cand_comp, ncomp)), wpos.len());
+    if !pre.conflicts.is_empty() {
+        let mut used: weld::GridMap<(u32, u32, u32), u8> = weld::GridMap::default();
+        for &t in &pre.conflicts {
+            let (c, tri) = (cand_comp[t as usize], cand_w[t as usize]);
+            let sides = [0, 1, 2].map(|e| {
+                let (a, b) = (tri[e], tri[(e + 1) % 3]);
+                ((c, a.min(b), a.max(b)), if a < b { 1u8 } else { 2u8 })
+            });
+            if sides
+                .iter()
+                .all(|(key, bit)| used.get(key).copied().unwrap_or(0) & bit == 0)
+            {
+                for (key, bit) in sides {
+                    *used.entry(key).or_default() |= bit;
+                }
+            } else {
+                alive[t as usize] = false;
+                report.conflicts_dropped += 1;
+            }
+        }
+    }
+
+    // Components renumbered by their first surviving triangle; outward orientation.
+    let mut renumber = vec![u32::MAX; ncomp];
+    let mut count = 0u32;
+    for (t, &c) in cand_comp.iter().enumerate() {
+        if alive[t] && renumber[c as usize] == u32::MAX {
+            renumber[c as usize] = count;
+            count += 1;
+        }
+    }
+    let ncomp = count as usize;
+    report.components = ncomp;
+    let mut comp_flip = vec![false; ncomp];
+    {
+        let mut volume = vec![0.0f64; ncomp];
+        let mut origin = vec![None::<DVec3>; ncomp];
+        let mut extent = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); ncomp];
+        for (t, &[a, b, cc]) in cand_w.iter().enumerate() {
+            if !alive[t] {
+                continue;
+            }
+            let c = renumber[cand_comp[t] as usize] as usize;
+            let (pa, pb, pc) = (wpos[a as usize], wpos[b as usize], wpos[cc as usize]);
+            let o = *origin[c].get_or_insert(pa);
+            volume[c] += (pa - o).dot((pb - o).cross(pc - o));
+            let e = &mut extent[c];
+            e.0 = e.0.min(pa).min(pb).min(pc);
+            e.1 = e.1.max(pa).max(pb).max(pc);
+        }
+        for c in 0..ncomp {
+            let size = (extent[c].1 - extent[c].0).length();
+            // Negligible volume: a flat card or a sheet; keeps the majority orientation.
+            comp_flip[c] = volume[c] < -1e-9 * size * size * size;
+        }
+    }
+    report.components_flipped = comp_flip.iter().filter(|f| **f).count();
+
+    let positions: Vec<DVec3> = (0..mesh.positions.len())
+        .map(|i| {
+            let e = topo.weld[i] as usize;
+            if welded.leader[e] {
+                mesh.positions[i]
+            } else {
+                wpos[wid[i] as usize]
+            }
+        })
+        .collect();
+    let mut out = Mesh {
+        positions,
+        normals: mesh.normals.clone(),
+        uvs: mesh.uvs.clone(),
+        indices: Vec::with_capacity(total),
+        surfaces: Vec::with_capacity(total),
+        materials: mesh.materials.clone(),
+    };
+    let mut comps = Vec::with_capacity(total);
+    let mut out_w = Vec::with_capacity(total);
+    for t in 0..cand_w.len() {
+        if !alive[t] {
+            continue;
+        }
+        let c = renumber[cand_comp[t] as usize];
+        let (mut idx, mut w) = (cand_idx[t], cand_w[t]);
+        if comp_flip[c as usize] {
+            idx.swap(1, 2);
+            w.swap(1, 2);
+        }
+        out.indices.push(idx);
+        out.surfaces.push(cand_surface[t]);
+        out_w.push(w);
+        comps.push(c);
+    }
+    out.compact();
+
+    let whole = check::check(&out_w, None, wpos.len());
+    let per = check::check(&out_w, Some((&comps, ncomp)), wpos.len());
+    report.boundary_edges_after = whole.global.boundary;
+    report.non_manifold_edges_after = whole.global.non_manifold;
+    report.closed_after = whole.global.is_closed();
+    report.components_closed = per.closed_components;
+    report.triangles_out = out.triangle_count();
+    report.vertices_out = out.positions.len();
+    Ok(Repaired {
+        mesh: out,
+        report,
+        triangle_components: comps,
+    })
+}
