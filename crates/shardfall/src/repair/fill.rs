@@ -29,8 +29,9 @@ pub(crate) const DP_MAX_EDGES: usize = 160;
 /// best-fit plane count as planar.
 pub(crate) const PLANAR: f64 = 1e-2;
 
-/// Patches whose normal makes a cosine below this with the surrounding triangles'
-/// normals face against the surface: the loop bounds a sheet, not a hole.
+/// Patches whose normal, dotted with the summed normals of the triangles on the loop,
+/// is below this fraction of the product of the magnitudes (the sum taken of the
+/// normals' lengths) face against the surface: the loop bounds a sheet, not a hole.
 const SHEET_COSINE: f64 = -0.9;
 
 /// A filled hole.
@@ -80,17 +81,17 @@ pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result
         fallback: false,
     };
     let normal = area_vector(&pts);
-    // Surrounding orientation: area vectors of the triangles on the loop.
-    let around: DVec3 = hole
-        .iter()
-        .map(|h| {
-            let [a, b, c] = surf.oriented((h.1 / 3) as usize);
-            let (pa, pb, pc) = (pos[a as usize], pos[b as usize], pos[c as usize]);
-            (pb - pa).cross(pc - pa)
-        })
-        .sum();
-    let (ln, la) = (normal.length(), around.length());
-    if ln > 0.0 && la > 0.0 && normal.dot(around) < SHEET_COSINE * ln * la {
+    // Surrounding orientation: area vectors of the triangles on the loop, compared with
+    // the sum of their magnitudes, so that the walls of a tube (whose normals cancel)
+    // never look like a sheet, while a flat card (all normals alike) does.
+    let (around, weight) = hole.iter().fold((DVec3::ZERO, 0.0), |(sum, w), h| {
+        let [a, b, c] = surf.oriented((h.1 / 3) as usize);
+        let (pa, pb, pc) = (pos[a as usize], pos[b as usize], pos[c as usize]);
+        let n = (pb - pa).cross(pc - pa);
+        (sum + n, w + n.length())
+    });
+    let ln = normal.length();
+    if ln > 0.0 && weight > 0.0 && normal.dot(around) < SHEET_COSINE * ln * weight {
         return Err(Open::Sheet);
     }
     if n == 3 {

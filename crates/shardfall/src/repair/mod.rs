@@ -470,9 +470,7 @@ pub fn repair_object(
         .iter()
         .map(|t| t.map(|i| wid[i as usize]))
         .collect();
-    report.boundary_edges_before = check::check(&topo.triangles, None, topo.welded_positions.len())
-        .global
-        .boundary;
+    report.boundary_edges_before = topo.edge_report().boundary_edges;
 
     // 3. Degenerate and duplicate triangles.
     let mut keep: Vec<bool> = tri_w
@@ -573,10 +571,17 @@ pub fn repair_object(
     // edge): triangles kept greedily in order, each directed edge once per component.
     let ncomp = surf.component_count;
     let mut alive = vec![true; cand_w.len()];
-    let pre = check::check(&cand_w, Some((&cand_comp, ncomp)), wpos.len());
-    if !pre.conflicts.is_empty() {
+    // Only gluing cuts, non-manifold edges and fallback patches can leave conflicts.
+    let suspect =
+        surf.non_manifold_edges > 0 || surf.non_orientable > 0 || report.fallback_fills > 0;
+    let conflicts = if suspect {
+        check::check(&cand_w, Some((&cand_comp, ncomp)), wpos.len()).conflicts
+    } else {
+        Vec::new()
+    };
+    if !conflicts.is_empty() {
         let mut used: weld::GridMap<(u32, u32, u32), u8> = weld::GridMap::default();
-        for &t in &pre.conflicts {
+        for &t in &conflicts {
             let (c, tri) = (cand_comp[t as usize], cand_w[t as usize]);
             let sides = [0, 1, 2].map(|e| {
                 let (a, b) = (tri[e], tri[(e + 1) % 3]);
@@ -670,11 +675,18 @@ pub fn repair_object(
     out.compact();
 
     let whole = check::check(&out_w, None, wpos.len());
-    let per = check::check(&out_w, Some((&comps, ncomp)), wpos.len());
+    // A closed whole has closed components; otherwise they are checked one by one.
+    let closed_components = if whole.global.is_closed() {
+        ncomp
+    } else if ncomp == 1 {
+        0
+    } else {
+        check::check(&out_w, Some((&comps, ncomp)), wpos.len()).closed_components
+    };
     report.boundary_edges_after = whole.global.boundary;
     report.non_manifold_edges_after = whole.global.non_manifold;
     report.closed_after = whole.global.is_closed();
-    report.components_closed = per.closed_components;
+    report.components_closed = closed_components;
     report.triangles_out = out.triangle_count();
     report.vertices_out = out.positions.len();
     Ok(Repaired {
