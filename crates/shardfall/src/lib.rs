@@ -27,6 +27,8 @@ pub mod math;
 pub mod mesh;
 pub mod pattern;
 pub mod placement;
+pub mod shell;
+pub mod winding;
 
 /// The types most programs need.
 pub mod prelude {
