@@ -400,12 +400,15 @@ proptest! {
         let g = rotated(&g, rng.rotation(), DVec3::new(rng.range(-50.0, 50.0), 0.0, 3.0));
         let t = 10f64.powf(log_t);
         let opts = if inward_side { inward() } else { centered() };
-        let out = thicken(&g, t, &opts).unwrap();
+        let (out, stats) = thicken_with_stats(&g, t, &opts).unwrap();
         check_closed_manifold(&out).map_err(TestCaseError::fail)?;
         check_oriented_outward(&out).map_err(TestCaseError::fail)?;
         if flat {
+            // Exact to rounding, unless copies at a pinched vertex (holes touching at a
+            // corner) were moved apart: by 1e-6 of an edge each, within the plane.
+            let tol = if stats.nudged > 0 { 1e-5 } else { 1e-8 };
             let (v, expected) = (volume(&out), g.area() * t);
-            prop_assert!((v - expected).abs() < 1e-8 * expected.max(1e-12), "{} vs {}", v, expected);
+            prop_assert!((v - expected).abs() < tol * expected, "{} vs {}", v, expected);
         }
     }
 }
@@ -483,12 +486,15 @@ fn thickened_real_meshes_fracture_into_closed_fragments() {
     let mut fracturer = Fracturer::new();
     for path in real_files() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let mut thick = Mesh::default();
-        for node in io::load(&path).unwrap() {
-            if let Ok(out) = thicken(&node.mesh, thickness_for(&node.mesh), &centered()) {
-                thick.append(&out);
-            }
-        }
+        // The whole file as one object, as the CLI fractures it. (Thickening the nodes
+        // apart and appending them would not do: nodes that share faces, such as the
+        // stacked storeys of `three_story_building_nonindexed.glb`, give plates with
+        // coincident faces, which no cutter welding by position can separate.)
+        let merged = io::load_merged(&path).unwrap();
+        let (thick, shell_stats) =
+            thicken_with_stats(&merged, thickness_for(&merged), &centered()).unwrap();
+        check(&name, &thick);
+        eprintln!("{name}: merged {shell_stats:?}");
         let (lo, hi) = thick.bounds().unwrap();
         let centre = (lo + hi) * 0.5;
         let radius = 0.25 * (hi - lo).length();
@@ -499,11 +505,13 @@ fn thickened_real_meshes_fracture_into_closed_fragments() {
         let stats = fracturer.last_stats().clone();
         let total: f64 = set.fragments.iter().map(|f| f.mass.volume).sum();
         let expected = thick.signed_volume();
-        let open = set
-            .fragments
-            .iter()
-            .filter(|f| check_closed_manifold(&f.mesh).is_err())
-            .count();
+        let mut open = 0;
+        for f in &set.fragments {
+            if let Err(e) = check_closed_manifold(&f.mesh) {
+                open += 1;
+                eprintln!("{name}: fragment of cell {} ({} triangles): {e}", f.cell, f.mesh.triangle_count());
+            }
+        }
         let rel = (total - expected).abs() / expected.abs();
         eprintln!(
             "{name}: {} fragments, {open} not closed, volume {total:.6e} vs {expected:.6e} \

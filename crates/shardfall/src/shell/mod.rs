@@ -45,6 +45,9 @@
 //! 1. vertices are welded by exact position (as [`Topology`](crate::mesh::Topology) does);
 //!    triangles with a repeated welded corner are dropped, and of several triangles on
 //!    the same three welded vertices only the first is kept;
+//!    zero-area slivers `(a, m, b)` that close a T-junction are removed by splitting the
+//!    triangle across their long edge `ab` at `m` (offset, a sliver's corners move along
+//!    different normals and it would gain area folded over its neighbours);
 //! 2. an edge joins its two triangles only when exactly two use it; edges of one triangle
 //!    or of three and more (non-manifold) are open borders of every triangle on them and
 //!    get bands (except that two triangles on a non-manifold edge whose ends lie in the
@@ -170,6 +173,9 @@ pub struct ShellStats {
     pub degenerate_dropped: usize,
     /// Triangles on the same three welded vertices as an earlier one, dropped.
     pub duplicates_dropped: usize,
+    /// Zero-area sliver triangles (collinear corners closing a T-junction) removed by
+    /// splitting their neighbour across the long edge.
+    pub slivers_resolved: usize,
     /// Triangles flipped to orient their piece consistently.
     pub flipped: usize,
     /// Non-manifold edges (three or more triangles) in the input.

@@ -8,8 +8,12 @@ use super::surface::Surface;
 use super::{ShellOptions, ShellSide, ShellStats};
 use crate::mesh::Mesh;
 
-/// Fraction of the shortest incident edge by which coinciding copies are moved apart.
-const NUDGE: f64 = 1e-6;
+/// How far coinciding copies are moved apart: this fraction of the thickness, at most
+/// [`NUDGE_EDGE`] of the shortest incident edge. Large enough to survive a later weld
+/// on a fine grid (the cutter's is 2⁻²⁴ blast radii), small enough not to show.
+const NUDGE: f64 = 1e-3;
+/// Upper bound of the move as a fraction of the shortest incident edge.
+const NUDGE_EDGE: f64 = 1e-2;
 
 /// Bits of a position, `-0.0` read as `0.0` (the weld key of the output).
 fn key(p: DVec3) -> [u64; 3] {
@@ -140,7 +144,8 @@ pub(super) fn build(
             let mut tries = 0;
             while taken.contains_key(&key(copy[f])) && tries < 8 {
                 let dir = towards[f].normalize_or(normal[f].any_orthonormal_vector());
-                copy[f] += dir * (NUDGE * min_edge[f] * f64::from(1 << tries));
+                let step = (NUDGE * thickness).min(NUDGE_EDGE * min_edge[f]);
+                copy[f] += dir * (step * f64::from(1 << tries));
                 tries += 1;
             }
             if tries > 0 {

@@ -100,9 +100,11 @@ impl Surface {
         if keep.is_empty() {
             return None;
         }
-        let n = keep.len();
         let mut welded: Vec<[u32; 3]> = keep.iter().map(|&t| topo.triangles[t as usize]).collect();
         let mut corners: Vec<[u32; 3]> = keep.iter().map(|&t| mesh.indices[t as usize]).collect();
+        stats.slivers_resolved =
+            resolve_slivers(&topo.welded_positions, &mut welded, &mut corners, &mut keep);
+        let n = keep.len();
 
         // 2. Pairs: edges of exactly two triangles.
         let mut partner = vec![(NONE, false); 3 * n]; // (other side, same direction)
@@ -212,51 +214,38 @@ impl Surface {
             }
         }
 
-        // 4. Fans: corners joined across consistently oriented pairs.
+        // 4. Fans: corners joined across the pairs that are consistent after flipping.
+        // A flipped triangle [c0, c2, c1] has its side i where side 2 − i was.
+        let side_now = |side: u32| {
+            let (k, i) = (side / 3, side % 3);
+            if flip[k as usize] {
+                3 * k + 2 - i
+            } else {
+                side
+            }
+        };
         let mut parent: Vec<u32> = (0..3 * n as u32).collect();
         let mut open = vec![true; 3 * n];
         let sorted = sides(&welded);
-        let mut unpaired_groups: Vec<&[Side]> = Vec::new();
-        for group in sorted.chunk_by(|a, b| (a.lo, a.hi) == (b.lo, b.hi)) {
-            match group {
-                [a, b] if a.forward != b.forward => {
-                    join(&mut parent, &mut open, a, b);
-                }
-                [_] => {}
-                _ => unpaired_groups.push(group),
+        let mut by_side = vec![0u32; 3 * n];
+        for (i, s) in sorted.iter().enumerate() {
+            by_side[(3 * s.k + s.corner as u32) as usize] = i as u32;
+        }
+        for (x, &(y, _)) in partner.iter().enumerate() {
+            if y == NONE || (x as u32) > y {
+                continue;
+            }
+            let (a, b) = (
+                &sorted[by_side[side_now(x as u32) as usize] as usize],
+                &sorted[by_side[side_now(y) as usize] as usize],
+            );
+            if a.forward != b.forward {
+                join(&mut parent, &mut open, a, b);
             }
         }
         // Sides of a non-manifold (or conflicting) edge whose ends are already in the same
         // fans would give two coincident bands: join them instead.
-        for group in unpaired_groups {
-            let mut used = vec![false; group.len()];
-            for x in 0..group.len() {
-                if used[x] {
-                    continue;
-                }
-                let ends = |s: &Side, parent: &mut [u32]| {
-                    let (i, j) = (s.corner as u32, (s.corner as u32 + 1) % 3);
-                    let (ra, rb) = (find(parent, 3 * s.k + i), find(parent, 3 * s.k + j));
-                    if s.forward {
-                        (ra, rb)
-                    } else {
-                        (rb, ra)
-                    }
-                };
-                let ex = ends(&group[x], &mut parent);
-                for y in x + 1..group.len() {
-                    if !used[y]
-                        && group[y].forward != group[x].forward
-                        && ends(&group[y], &mut parent) == ex
-                    {
-                        used[x] = true;
-                        used[y] = true;
-                        join(&mut parent, &mut open, &group[x], &group[y]);
-                        break;
-                    }
-                }
-            }
-        }
+        join_coincident(&sorted, &mut open, &mut parent);
         let mut fan = vec![NONE; 3 * n];
         let mut ids = vec![NONE; 3 * n];
         let mut fans = 0u32;
@@ -290,6 +279,154 @@ impl Surface {
             fans: fans as usize,
             open,
         })
+    }
+}
+
+/// Index of the corner strictly between the other two when the triangle is a sliver
+/// (collinear corners to rounding), else `None`.
+fn sliver_middle(p: [DVec3; 3]) -> Option<usize> {
+    let cross = (p[1] - p[0]).cross(p[2] - p[0]).length();
+    let scale = (p[1] - p[0]).length() * (p[2] - p[0]).length();
+    if cross > scale * SLIVER {
+        return None;
+    }
+    // The middle corner sees the other two in opposite directions.
+    (0..3).find(|&i| (p[(i + 1) % 3] - p[i]).dot(p[(i + 2) % 3] - p[i]) < 0.0)
+}
+
+/// Relative area below which a triangle counts as a sliver (collinear corners).
+const SLIVER: f64 = 1e-12;
+
+/// Removes sliver triangles `(a, m, b)` (`m` between `a` and `b`, zero area: how
+/// exporters close T-junctions) by splitting the triangle on the other side of their long
+/// edge `ab` at `m`. Left alone, a sliver's corners move along different normals when
+/// offset and it gains area, folded over its neighbours. A sliver is resolved only when
+/// exactly one proper triangle is across its long edge; chains of slivers along one line
+/// resolve one per pass. Returns how many were removed.
+fn resolve_slivers(
+    positions: &[DVec3],
+    welded: &mut Vec<[u32; 3]>,
+    corners: &mut Vec<[u32; 3]>,
+    source: &mut Vec<u32>,
+) -> usize {
+    let pos = |tri: &[u32; 3]| tri.map(|v| positions[v as usize]);
+    let mut resolved = 0;
+    for _ in 0..64 {
+        let middles: Vec<Option<usize>> = welded.iter().map(|t| sliver_middle(pos(t))).collect();
+        if middles.iter().all(Option::is_none) {
+            break;
+        }
+        // Edge → triangles, for the long edges only.
+        let mut on_edge: std::collections::HashMap<(u32, u32), Vec<u32>> =
+            std::collections::HashMap::new();
+        for (k, tri) in welded.iter().enumerate() {
+            for i in 0..3 {
+                let (a, b) = (tri[i], tri[(i + 1) % 3]);
+                on_edge.entry((a.min(b), a.max(b))).or_default().push(k as u32);
+            }
+        }
+        let mut touched = vec![false; welded.len()];
+        let mut removed = vec![false; welded.len()];
+        let mut added: Vec<([u32; 3], [u32; 3], u32)> = Vec::new();
+        for k in 0..welded.len() {
+            let Some(m) = middles[k] else { continue };
+            if touched[k] {
+                continue;
+            }
+            let (a, b) = (welded[k][(m + 1) % 3], welded[k][(m + 2) % 3]);
+            let others: Vec<u32> = on_edge[&(a.min(b), a.max(b))]
+                .iter()
+                .copied()
+                .filter(|&u| u as usize != k)
+                .collect();
+            let [u] = others[..] else { continue };
+            let u = u as usize;
+            if touched[u] || middles[u].is_some() {
+                continue;
+            }
+            // Neighbour (x, y, c) with edge x→y = {a, b}: becomes (x, m, c), (m, y, c).
+            let Some(i) = (0..3).find(|&i| {
+                let (x, y) = (welded[u][i], welded[u][(i + 1) % 3]);
+                (x, y) == (a, b) || (x, y) == (b, a)
+            }) else {
+                continue;
+            };
+            let (j, c) = ((i + 1) % 3, (i + 2) % 3);
+            let (wm, cm) = (welded[k][m], corners[k][m]);
+            let (wu, cu) = (welded[u], corners[u]);
+            added.push(([wu[i], wm, wu[c]], [cu[i], cm, cu[c]], source[u]));
+            added.push(([wm, wu[j], wu[c]], [cm, cu[j], cu[c]], source[u]));
+            touched[k] = true;
+            touched[u] = true;
+            removed[k] = true;
+            removed[u] = true;
+            resolved += 1;
+        }
+        if added.is_empty() {
+            break;
+        }
+        let mut k = 0;
+        welded.retain(|_| {
+            k += 1;
+            !removed[k - 1]
+        });
+        let mut k = 0;
+        corners.retain(|_| {
+            k += 1;
+            !removed[k - 1]
+        });
+        let mut k = 0;
+        source.retain(|_| {
+            k += 1;
+            !removed[k - 1]
+        });
+        for (w, c, s) in added {
+            welded.push(w);
+            corners.push(c);
+            source.push(s);
+        }
+    }
+    resolved
+}
+
+/// The ends of a side as fan roots, ordered `(lo, hi)`.
+fn ends(s: &Side, parent: &mut [u32]) -> (u32, u32) {
+    let (i, j) = (s.corner as u32, (s.corner as u32 + 1) % 3);
+    let (ra, rb) = (find(parent, 3 * s.k + i), find(parent, 3 * s.k + j));
+    if s.forward {
+        (ra, rb)
+    } else {
+        (rb, ra)
+    }
+}
+
+/// Joins open sides of one edge that run between the same two fans (in opposite
+/// directions, as they then must): their bands would coincide.
+fn join_coincident(sorted: &[Side], open: &mut [bool], parent: &mut [u32]) {
+    for group in sorted.chunk_by(|a, b| (a.lo, a.hi) == (b.lo, b.hi)) {
+        let left: Vec<Side> = group
+            .iter()
+            .filter(|s| open[(3 * s.k + s.corner as u32) as usize])
+            .copied()
+            .collect();
+        if left.len() < 2 {
+            continue;
+        }
+        let mut used = vec![false; left.len()];
+        for x in 0..left.len() {
+            if used[x] {
+                continue;
+            }
+            let ex = ends(&left[x], parent);
+            for y in x + 1..left.len() {
+                if !used[y] && left[y].forward != left[x].forward && ends(&left[y], parent) == ex {
+                    used[x] = true;
+                    used[y] = true;
+                    join(parent, open, &left[x], &left[y]);
+                    break;
+                }
+            }
+        }
     }
 }
 
