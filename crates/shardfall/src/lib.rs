@@ -19,7 +19,9 @@
 //! ```
 //!
 //! Modules follow the pipeline: [`mesh`] → [`pattern`] → [`placement`] → [`clip`] →
-//! [`fragment`]. See `ARCHITECTURE.md` for the invariants each stage keeps.
+//! [`fragment`]. For input that is not closed, [`winding`] tells inside from outside by
+//! generalized winding numbers and [`shell`] thickens surfaces into closed plates. See
+//! `ARCHITECTURE.md` for the invariants each stage keeps.
 
 pub mod clip;
 pub mod fragment;

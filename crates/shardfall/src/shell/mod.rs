@@ -176,6 +176,9 @@ pub struct ShellStats {
     /// Zero-area sliver triangles (collinear corners closing a T-junction) removed by
     /// splitting their neighbour across the long edge.
     pub slivers_resolved: usize,
+    /// Connected pieces that were closed surfaces: each becomes two nested closed
+    /// surfaces (a hollow shell).
+    pub closed_pieces: usize,
     /// Triangles flipped to orient their piece consistently.
     pub flipped: usize,
     /// Non-manifold edges (three or more triangles) in the input.

@@ -172,6 +172,9 @@ impl Surface {
                     other != NONE && flip[k as usize] ^ same == flip[(other / 3) as usize]
                 })
             });
+            if closed {
+                stats.closed_pieces += 1;
+            }
             let invert = if closed {
                 let origin = positions[welded[members[0] as usize][0] as usize];
                 let volume: f64 = members
@@ -322,7 +325,10 @@ fn resolve_slivers(
         for (k, tri) in welded.iter().enumerate() {
             for i in 0..3 {
                 let (a, b) = (tri[i], tri[(i + 1) % 3]);
-                on_edge.entry((a.min(b), a.max(b))).or_default().push(k as u32);
+                on_edge
+                    .entry((a.min(b), a.max(b)))
+                    .or_default()
+                    .push(k as u32);
             }
         }
         let mut touched = vec![false; welded.len()];
