@@ -109,6 +109,7 @@ pub fn fragment_nodes(
             name: format!("{prefix}fragment_{k}"),
             mesh: f.mesh.clone().translated(offset(f.mass.centroid)),
             extras: report::fragment_extras(f),
+            attributes: Default::default(),
         })
         .collect()
 }

@@ -99,6 +99,7 @@ fn write_box(dir: &TempDir) -> PathBuf {
             name: "box".into(),
             mesh,
             extras: Value::Null,
+            attributes: Default::default(),
         }],
     )
     .unwrap();
@@ -515,6 +516,7 @@ fn inspect_a_mesh_and_a_pattern() {
             name: "open".into(),
             mesh: open,
             extras: Value::Null,
+            attributes: Default::default(),
         }],
     )
     .unwrap();

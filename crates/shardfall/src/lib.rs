@@ -1,7 +1,7 @@
 //! # Shardfall
 //!
 //! Run-time destruction of environment meshes: buildings crumble into rock-like pieces,
-//! trees splinter. This crate is the engine-agnostic core: mesh I/O, seeded fracture
+//! trees splinter, the ground craters ([`terrain`]). This crate is the engine-agnostic core: mesh I/O, seeded fracture
 //! patterns, and an exact, watertight Voronoi cutter.
 //!
 //! ```
@@ -27,6 +27,7 @@ pub mod math;
 pub mod mesh;
 pub mod pattern;
 pub mod placement;
+pub mod terrain;
 
 /// The types most programs need.
 pub mod prelude {
@@ -35,4 +36,5 @@ pub mod prelude {
     pub use crate::mesh::{Mesh, SurfaceId};
     pub use crate::pattern::{Material, Pattern, PatternLibrary, SitePacking};
     pub use crate::placement::Placement;
+    pub use crate::terrain::{CraterError, CraterOptions, CraterProfile, Ground, GroundOptions, GroundTile, UpAxis};
 }

@@ -566,6 +566,7 @@ fn sample_nodes() -> Vec<OutputNode> {
         name: name.into(),
         mesh,
         extras,
+        attributes: Default::default(),
     };
     vec![
         node(

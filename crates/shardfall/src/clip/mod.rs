@@ -16,3 +16,4 @@ mod cutter;
 mod triangulate;
 
 pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer};
+pub(crate) use cut::FxMap;

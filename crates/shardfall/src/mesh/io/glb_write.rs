@@ -11,7 +11,7 @@ use std::path::Path;
 use glam::{DVec3, Vec3};
 use serde_json::{json, Value};
 
-use super::IoError;
+use super::{IoError, VertexAttributes};
 use crate::mesh::{Mesh, MeshError, SurfaceId};
 
 /// One node to write: a named mesh in world coordinates with optional extras.
@@ -23,6 +23,9 @@ pub struct OutputNode {
     pub mesh: Mesh,
     /// Written verbatim as the node's `extras`; `Value::Null` writes none.
     pub extras: Value,
+    /// Custom `SCALAR` float vertex attributes, one value per vertex; names must start
+    /// with `_`. Empty writes none.
+    pub attributes: VertexAttributes,
 }
 
 const ARRAY_BUFFER: u32 = 34962;
@@ -144,6 +147,32 @@ pub fn glb_bytes(nodes: &[OutputNode]) -> Result<Vec<u8>, IoError> {
         if let Some(uvs) = &mesh.uvs {
             let t: Vec<[f32; 2]> = uvs.iter().map(|v| v.to_array()).collect();
             attributes["TEXCOORD_0"] = json!(builder.vec_f32(&t, false));
+        }
+        for (name, values) in &node.attributes {
+            if !name.starts_with('_') || name.len() < 2 {
+                return Err(IoError::Gltf(format!(
+                    "node {:?}: custom attribute {name:?} must start with '_'",
+                    node.name
+                )));
+            }
+            if values.len() != mesh.positions.len() {
+                return Err(IoError::Gltf(format!(
+                    "node {:?}: attribute {name} has {} values for {} vertices",
+                    node.name,
+                    values.len(),
+                    mesh.positions.len()
+                )));
+            }
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(IoError::Gltf(format!(
+                    "node {:?}: attribute {name} is not finite at vertex {i}",
+                    node.name
+                )));
+            }
+            let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
+            let accessor =
+                json!({ "componentType": FLOAT, "count": values.len(), "type": "SCALAR" });
+            attributes[name.as_str()] = json!(builder.push(&bytes, ARRAY_BUFFER, accessor));
         }
         let mut by_surface: BTreeMap<SurfaceId, Vec<u8>> = BTreeMap::new();
         for (tri, surface) in mesh.indices.iter().zip(&mesh.surfaces) {

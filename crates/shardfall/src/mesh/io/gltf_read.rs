@@ -15,7 +15,7 @@ use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 use gltf::json::Root;
 
-use super::{IoError, LoadedNode};
+use super::{IoError, LoadedNode, VertexAttributes};
 use crate::mesh::{Mesh, SurfaceId};
 
 fn err(message: impl Into<String>) -> IoError {
@@ -127,7 +127,7 @@ pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>,
                 mesh_index.value()
             ))
         })?;
-        let mut mesh = read_mesh(&reader, mesh_index.value(), gmesh)?;
+        let (mut mesh, attributes) = read_mesh(&reader, mesh_index.value(), gmesh)?;
         transform_mesh(&mut mesh, world);
         let name = node
             .name
@@ -138,7 +138,12 @@ pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>,
             .extras
             .as_ref()
             .and_then(|raw| serde_json::from_str(raw.get()).ok());
-        out.push(LoadedNode { name, mesh, extras });
+        out.push(LoadedNode {
+            name,
+            mesh,
+            extras,
+            attributes,
+        });
     }
     Ok(out)
 }
@@ -194,12 +199,18 @@ fn transform_mesh(mesh: &mut Mesh, world: DMat4) {
     }
 }
 
-/// The accessors of POSITION, NORMAL and TEXCOORD_0.
-type VertexKey = (usize, Option<usize>, Option<usize>);
+/// The accessors of POSITION, NORMAL, TEXCOORD_0 and the custom attributes.
+type VertexKey = (usize, Option<usize>, Option<usize>, Vec<(String, usize)>);
 
-/// Reads every triangle primitive of mesh `m` into one mesh in the mesh's own frame.
-fn read_mesh(reader: &Accessors, m: usize, gmesh: &gltf::json::Mesh) -> Result<Mesh, IoError> {
+/// Reads every triangle primitive of mesh `m` into one mesh in the mesh's own frame, with
+/// its custom `SCALAR` float attributes (names starting with `_`).
+fn read_mesh(
+    reader: &Accessors,
+    m: usize,
+    gmesh: &gltf::json::Mesh,
+) -> Result<(Mesh, VertexAttributes), IoError> {
     let mut mesh = Mesh::default();
+    let mut custom = VertexAttributes::new();
     let mut normals: Vec<Vec3> = Vec::new();
     let mut uvs: Vec<Vec2> = Vec::new();
     let (mut any_normal, mut any_uv) = (false, false);
@@ -221,7 +232,16 @@ fn read_mesh(reader: &Accessors, m: usize, gmesh: &gltf::json::Mesh) -> Result<M
             attribute(Semantic::Normals),
             attribute(Semantic::TexCoords(0)),
         );
-        let key = (pos, nrm, uv);
+        let mut extra: Vec<(String, usize)> = prim
+            .attributes
+            .iter()
+            .filter_map(|(s, a)| match s {
+                Checked::Valid(Semantic::Extras(name)) => Some((format!("_{name}"), a.value())),
+                _ => None,
+            })
+            .collect();
+        extra.sort();
+        let key = (pos, nrm, uv, extra.clone());
         let (base, count) = match vertex_base.get(&key) {
             Some(&v) => v,
             None => {
@@ -263,6 +283,24 @@ fn read_mesh(reader: &Accessors, m: usize, gmesh: &gltf::json::Mesh) -> Result<M
                 );
                 any_normal |= nrm.is_some();
                 any_uv |= uv.is_some();
+                // Custom scalar float attributes; other types are not ours and are skipped.
+                let before = base as usize;
+                for (name, index) in &extra {
+                    let is_float_scalar = reader.root.accessors.get(*index).is_some_and(|a| {
+                        matches!(a.type_, Checked::Valid(Type::Scalar))
+                            && matches!(a.component_type, Checked::Valid(c) if c.0 == ComponentType::F32)
+                    });
+                    if !is_float_scalar {
+                        continue;
+                    }
+                    let values = read_attr(Some(*index), Type::Scalar, name)?;
+                    let slot = custom.entry(name.clone()).or_default();
+                    slot.resize(before, 0.0);
+                    slot.extend(values.iter().map(|&v| v as f32));
+                }
+                for slot in custom.values_mut() {
+                    slot.resize(before + count, 0.0);
+                }
                 vertex_base.insert(key, (base, count));
                 (base, count)
             }
@@ -332,7 +370,7 @@ fn read_mesh(reader: &Accessors, m: usize, gmesh: &gltf::json::Mesh) -> Result<M
     if any_uv {
         mesh.uvs = Some(uvs);
     }
-    Ok(mesh)
+    Ok((mesh, custom))
 }
 
 /// The surface for a material name. `interior` is what [`glb_bytes`](super::glb_bytes)

@@ -14,6 +14,7 @@
 //!     name: "crate".into(),
 //!     mesh: cuboid(glam::DVec3::splat(0.5)),
 //!     extras: serde_json::Value::Null,
+//!     attributes: Default::default(),
 //! };
 //! let bytes = glb_bytes(&[node]).unwrap();
 //! let back = load_bytes(&bytes, Format::Glb, "crate").unwrap();
@@ -29,7 +30,14 @@ mod text;
 
 pub use glb_write::{glb_bytes, write_glb, OutputNode};
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// Custom per-vertex float attributes of a glTF mesh, by name: glTF's application-specific
+/// semantics, which must start with `_` (e.g. `_SHARDFALL_DISPLACEMENT`), one `SCALAR`
+/// value per vertex. Read from and written to `.glb`; other formats have none. An empty map
+/// writes nothing, so files without them are byte for byte what they were before.
+pub type VertexAttributes = BTreeMap<String, Vec<f32>>;
 
 use super::{Mesh, MeshError};
 
@@ -142,6 +150,9 @@ pub struct LoadedNode {
     pub mesh: Mesh,
     /// glTF node extras, parsed; `None` for other formats or when absent.
     pub extras: Option<serde_json::Value>,
+    /// Custom `SCALAR` float vertex attributes (glTF only), one value per vertex of `mesh`;
+    /// vertices of primitives without an attribute get 0.
+    pub attributes: VertexAttributes,
 }
 
 /// Reads every mesh node of the file at `path`, the format chosen by extension.
@@ -230,6 +241,7 @@ fn plain_node(name: &str, mesh: Mesh) -> LoadedNode {
         name: name.to_string(),
         mesh,
         extras: None,
+        attributes: VertexAttributes::new(),
     }
 }
 

@@ -79,6 +79,7 @@ impl Object {
             name: self.name.unwrap_or_else(|| stem.to_string()),
             mesh,
             extras: None,
+            attributes: super::VertexAttributes::new(),
         }
     }
 }

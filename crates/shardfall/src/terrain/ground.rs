@@ -1,0 +1,784 @@
+//! The prepared ground: tiles, their spatial grid, the per-vertex state, and the crater.
+//!
+//! One crater runs in three steps, all local to the triangles near it:
+//!
+//! 1. **Refine.** Triangles meeting the lip disc whose longest edge exceeds the target
+//!    mark that edge; every triangle (of any tile) holding a marked edge splits it, by the
+//!    patterns of [`refine::split`]. Edges are keyed by the welded positions of their ends,
+//!    so the two sides of a tile seam (or of a UV seam) always split together. Rounds repeat
+//!    until no edge in the disc is too long, then the target halves while fewer than the
+//!    paper's `radius × multiplier` vertices lie in the radius. When an edge would take a
+//!    tile past its vertex budget it is not split; edges are tried longest and nearest the
+//!    centre first.
+//! 2. **Displace.** Each welded vertex within the lip radius gets one displacement
+//!    (applied to all its copies): the bowl lowers whatever is there; the lip raises by
+//!    `min(lip, clamp − displacement)` and never lowers, so lips of overlapping craters
+//!    never lift ground more than the largest clamp above its undisturbed height.
+//! 3. **Normals** of every vertex next to a moved one are recomputed (area-weighted, across
+//!    welded copies).
+
+use glam::{DVec2, DVec3, Vec3};
+
+use super::grid::{Grid, TriRef};
+use super::refine::{self, bounds2, longest_edge, meets_disc};
+use super::weld::Weld;
+use super::{CraterError, CraterOptions, UpAxis, MAX_RADIUS};
+use crate::clip::FxMap;
+use crate::mesh::{Mesh, MeshError};
+
+/// One ground mesh and its crater state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroundTile {
+    /// The mesh, in world coordinates.
+    pub mesh: Mesh,
+    /// Per vertex: its height above the undisturbed ground along the up axis, in metres
+    /// (negative in a bowl). All zero for ground no crater has touched. Stored in files as
+    /// the vertex attribute [`DISPLACEMENT_ATTRIBUTE`](super::DISPLACEMENT_ATTRIBUTE).
+    pub displacement: Vec<f64>,
+}
+
+impl GroundTile {
+    /// Undisturbed ground.
+    #[must_use]
+    pub fn new(mesh: Mesh) -> Self {
+        let displacement = vec![0.0; mesh.positions.len()];
+        GroundTile { mesh, displacement }
+    }
+
+    /// Ground with the state a previous crater left (one value per vertex).
+    #[must_use]
+    pub fn with_displacement(mesh: Mesh, displacement: Vec<f64>) -> Self {
+        GroundTile { mesh, displacement }
+    }
+}
+
+/// How the ground is prepared.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct GroundOptions {
+    /// The up axis. Default +Y (glTF).
+    pub up: UpAxis,
+    /// Vertices closer than this (in every coordinate) are the same point, across tiles:
+    /// seams are refined and moved identically. Default `1e-7 ×` the diagonal of all tiles
+    /// (3 mm on a 30 km tile). Each crater also caps it at a thousandth of its edge target.
+    pub weld_tolerance: Option<f64>,
+}
+
+impl Default for GroundOptions {
+    fn default() -> Self {
+        GroundOptions {
+            up: UpAxis::PosY,
+            weld_tolerance: None,
+        }
+    }
+}
+
+impl GroundOptions {
+    /// The options with another up axis.
+    #[must_use]
+    pub fn with_up(mut self, up: UpAxis) -> Self {
+        self.up = up;
+        self
+    }
+
+    /// The options with an explicit weld tolerance.
+    #[must_use]
+    pub fn with_weld_tolerance(mut self, tol: f64) -> Self {
+        self.weld_tolerance = Some(tol);
+        self
+    }
+}
+
+/// What one crater did to one tile.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TileOutcome {
+    /// Index of the tile.
+    pub tile: usize,
+    /// Vertices before the crater.
+    pub vertices_before: usize,
+    /// Vertices after refinement.
+    pub vertices_after: usize,
+    /// Triangles before the crater.
+    pub triangles_before: usize,
+    /// Triangles after refinement.
+    pub triangles_after: usize,
+    /// Vertices of this tile within the radius (horizontally) after refinement.
+    pub vertices_in_radius: usize,
+    /// Vertices that moved.
+    pub vertices_moved: usize,
+    /// True when the vertex budget stopped an edge of this tile from being split.
+    pub budget_reached: bool,
+}
+
+/// What one crater did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CraterOutcome {
+    /// The tiles the crater's lip disc meets, in tile order (empty: the crater missed).
+    pub tiles: Vec<TileOutcome>,
+    /// Distinct (welded) vertices within the radius, over all tiles.
+    pub vertices_in_radius: usize,
+    /// Vertices the paper's rule asks for: `ceil(radius × vertex_multiplier)`.
+    pub vertices_required: usize,
+    /// The edge target refinement ended with (`radius × max_edge_fraction`, halved per
+    /// extra level the vertex count needed).
+    pub max_edge: f64,
+    /// Refinement rounds (one bisection of every marked edge each).
+    pub rounds: usize,
+    /// True when the budget bound in any tile.
+    pub budget_reached: bool,
+}
+
+/// Per-crater working memory, kept between craters.
+#[derive(Default)]
+struct Scratch {
+    weld: Weld,
+    /// `(tile << 32) | vertex` → weld id.
+    vweld: FxMap<u64, u32>,
+    /// Triangles looked at by this crater, with their index in `known_list`.
+    known: FxMap<TriRef, u32>,
+    known_list: Vec<TriRef>,
+    /// Welded edge → the known triangles that have it.
+    edges: FxMap<u64, Vec<TriRef>>,
+    /// Edges whose triangles were all found by a grid query.
+    queried: FxMap<u64, ()>,
+    children: Vec<[u32; 3]>,
+}
+
+/// Ground tiles prepared for craters: the spatial grid and the per-vertex state.
+///
+/// Preparation is linear in the number of triangles; a crater then costs time in
+/// proportion to the triangles near it (and those it creates), not to the tile size.
+pub struct Ground {
+    tiles: Vec<GroundTile>,
+    up: UpAxis,
+    tol: f64,
+    grid: Grid,
+    scratch: Scratch,
+}
+
+const MAX_ROUNDS: usize = 400;
+const MAX_LEVELS: usize = 8;
+
+fn edge_key(a: u32, b: u32) -> u64 {
+    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+    (u64::from(lo) << 32) | u64::from(hi)
+}
+
+fn vkey(tile: u32, v: u32) -> u64 {
+    (u64::from(tile) << 32) | u64::from(v)
+}
+
+impl Ground {
+    /// Prepares `tiles` for craters.
+    ///
+    /// # Errors
+    /// [`CraterError::EmptyMesh`] for no tiles or an empty tile, [`CraterError::InvalidMesh`]
+    /// for unusable buffers, [`CraterError::InvalidDisplacement`] for a state of the wrong
+    /// length or with non-finite values, [`CraterError::InvalidOption`] for a bad weld
+    /// tolerance.
+    pub fn new(tiles: Vec<GroundTile>, options: &GroundOptions) -> Result<Ground, CraterError> {
+        if tiles.is_empty() {
+            return Err(CraterError::EmptyMesh { tile: 0 });
+        }
+        let up = options.up;
+        let (mut lo3, mut hi3) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for (i, t) in tiles.iter().enumerate() {
+            match t.mesh.validate() {
+                Ok(_) | Err(MeshError::NoTrianglesLeft) => {}
+                Err(MeshError::Empty) => return Err(CraterError::EmptyMesh { tile: i }),
+                Err(source) => return Err(CraterError::InvalidMesh { tile: i, source }),
+            }
+            if t.displacement.len() != t.mesh.positions.len() {
+                return Err(CraterError::InvalidDisplacement {
+                    tile: i,
+                    problem: format!(
+                        "{} values for {} vertices",
+                        t.displacement.len(),
+                        t.mesh.positions.len()
+                    ),
+                });
+            }
+            if let Some(v) = t.displacement.iter().position(|d| !d.is_finite()) {
+                return Err(CraterError::InvalidDisplacement {
+                    tile: i,
+                    problem: format!("vertex {v} has a non-finite value"),
+                });
+            }
+            if let Some((a, b)) = t.mesh.bounds() {
+                lo3 = lo3.min(a);
+                hi3 = hi3.max(b);
+            }
+        }
+        let tol = match options.weld_tolerance {
+            Some(t) if t.is_finite() && t > 0.0 => t,
+            Some(t) => {
+                return Err(CraterError::InvalidOption {
+                    name: "weld_tolerance",
+                    value: t,
+                    expected: "positive and finite",
+                })
+            }
+            None => ((hi3 - lo3).length() * 1e-7).max(1e-12),
+        };
+        let mut boxes = Vec::new();
+        let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
+        for (ti, t) in tiles.iter().enumerate() {
+            let m = &t.mesh;
+            boxes.reserve(m.indices.len());
+            for (k, tri) in m.indices.iter().enumerate() {
+                let p = tri.map(|i| up.horizontal(m.positions[i as usize]));
+                let (a, b) = bounds2(p);
+                lo = lo.min(a);
+                hi = hi.max(b);
+                let r = TriRef {
+                    tile: ti as u32,
+                    tri: k as u32,
+                };
+                boxes.push((r, a, b));
+            }
+        }
+        let grid = Grid::build(lo, hi, &boxes);
+        Ok(Ground {
+            tiles,
+            up,
+            tol,
+            grid,
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// Prepares undisturbed meshes (all displacements zero).
+    ///
+    /// # Errors
+    /// As [`Ground::new`].
+    pub fn from_meshes(meshes: Vec<Mesh>, options: &GroundOptions) -> Result<Ground, CraterError> {
+        Ground::new(meshes.into_iter().map(GroundTile::new).collect(), options)
+    }
+
+    /// The tiles, with the craters so far.
+    #[must_use]
+    pub fn tiles(&self) -> &[GroundTile] {
+        &self.tiles
+    }
+
+    /// The tiles, giving up the prepared grid.
+    #[must_use]
+    pub fn into_tiles(self) -> Vec<GroundTile> {
+        self.tiles
+    }
+
+    /// The up axis.
+    #[must_use]
+    pub fn up(&self) -> UpAxis {
+        self.up
+    }
+
+    /// The weld tolerance in use (before the per-crater cap).
+    #[must_use]
+    pub fn weld_tolerance(&self) -> f64 {
+        self.tol
+    }
+
+    fn pos(&self, v: u64) -> DVec3 {
+        self.tiles[(v >> 32) as usize].mesh.positions[(v & 0xffff_ffff) as usize]
+    }
+
+    fn corners(&self, t: TriRef) -> [u32; 3] {
+        self.tiles[t.tile as usize].mesh.indices[t.tri as usize]
+    }
+
+    fn tri_pos(&self, t: TriRef) -> [DVec3; 3] {
+        let m = &self.tiles[t.tile as usize].mesh;
+        m.indices[t.tri as usize].map(|i| m.positions[i as usize])
+    }
+
+    fn tri_2d(&self, t: TriRef) -> [DVec2; 3] {
+        self.tri_pos(t).map(|p| self.up.horizontal(p))
+    }
+
+    fn weld_of(&mut self, tile: u32, v: u32) -> u32 {
+        let key = vkey(tile, v);
+        if let Some(&w) = self.scratch.vweld.get(&key) {
+            return w;
+        }
+        let p = self.tiles[tile as usize].mesh.positions[v as usize];
+        let w = self.scratch.weld.id(p);
+        self.scratch.vweld.insert(key, w);
+        w
+    }
+
+    fn tri_weld(&mut self, t: TriRef) -> [u32; 3] {
+        let c = self.corners(t);
+        c.map(|v| self.weld_of(t.tile, v))
+    }
+
+    fn tri_keys(&mut self, t: TriRef) -> [u64; 3] {
+        let w = self.tri_weld(t);
+        [0, 1, 2].map(|i| edge_key(w[i], w[(i + 1) % 3]))
+    }
+
+    fn index_edges(&mut self, t: TriRef) {
+        let w = self.tri_weld(t);
+        for i in 0..3 {
+            let (a, b) = (w[i], w[(i + 1) % 3]);
+            if a != b {
+                self.scratch.edges.entry(edge_key(a, b)).or_default().push(t);
+            }
+        }
+    }
+
+    fn unindex_edges(&mut self, t: TriRef) {
+        for key in self.tri_keys(t) {
+            if let Some(list) = self.scratch.edges.get_mut(&key) {
+                list.retain(|&x| x != t);
+            }
+        }
+    }
+
+    fn add_known(&mut self, t: TriRef) {
+        if self.scratch.known.contains_key(&t) {
+            return;
+        }
+        let n = self.scratch.known_list.len() as u32;
+        self.scratch.known.insert(t, n);
+        self.scratch.known_list.push(t);
+        self.index_edges(t);
+    }
+
+    /// Makes sure every triangle having edge `key` (ends at `a`, `b`) is known.
+    fn complete_edge(&mut self, key: u64, a: DVec2, b: DVec2, square: (DVec2, DVec2)) {
+        let (lo, hi) = (a.min(b), a.max(b));
+        let inside = lo.x <= square.1.x && hi.x >= square.0.x && lo.y <= square.1.y && hi.y >= square.0.y;
+        if inside || self.scratch.queried.contains_key(&key) {
+            return;
+        }
+        self.scratch.queried.insert(key, ());
+        let mid = (a + b) * 0.5;
+        let mut found = Vec::new();
+        self.grid.for_each(mid, mid, |t| found.push(t));
+        for t in found {
+            if self.scratch.known.contains_key(&t) {
+                continue;
+            }
+            if self.tri_keys(t).contains(&key) {
+                self.add_known(t);
+            }
+        }
+    }
+
+    /// Digs a crater of `radius` whose centre is `centre` (the blast point; only its
+    /// horizontal position matters, distances are measured across the up axis).
+    ///
+    /// # Errors
+    /// [`CraterError::NonFiniteCentre`], [`CraterError::InvalidRadius`],
+    /// [`CraterError::InvalidOption`]. A crater that meets no tile is not an error: its
+    /// outcome lists no tiles.
+    pub fn crater(
+        &mut self,
+        centre: DVec3,
+        radius: f64,
+        options: &CraterOptions,
+    ) -> Result<CraterOutcome, CraterError> {
+        if !centre.is_finite() {
+            return Err(CraterError::NonFiniteCentre(centre.to_array()));
+        }
+        if !(radius.is_finite() && radius > 0.0 && radius <= MAX_RADIUS) {
+            return Err(CraterError::InvalidRadius(radius));
+        }
+        options.validate()?;
+        let profile = options.profile;
+        let r = radius;
+        let outer = profile.lip_radius(r);
+        let c = self.up.horizontal(centre);
+        let mut target = r * options.max_edge_fraction;
+        let square = (c - DVec2::splat(outer), c + DVec2::splat(outer));
+
+        let s = &mut self.scratch;
+        s.weld.reset(self.tol.min(target * 1e-3));
+        s.vweld.clear();
+        s.known.clear();
+        s.known_list.clear();
+        s.edges.clear();
+        s.queried.clear();
+
+        let before: Vec<(usize, usize)> = self
+            .tiles
+            .iter()
+            .map(|t| (t.mesh.positions.len(), t.mesh.indices.len()))
+            .collect();
+        let mut found = Vec::new();
+        self.grid.for_each(square.0, square.1, |t| found.push(t));
+        found.sort_unstable();
+        found.dedup();
+        for t in found {
+            let (a, b) = bounds2(self.tri_2d(t));
+            if a.x <= square.1.x && b.x >= square.0.x && a.y <= square.1.y && b.y >= square.0.y {
+                self.add_known(t);
+            }
+        }
+
+        // Refinement.
+        let required = (r * options.vertex_multiplier).ceil() as usize;
+        let mut budget_hit = vec![false; self.tiles.len()];
+        let mut rounds = 0;
+        let mut disc = outer;
+        let mut level = 0;
+        loop {
+            let mut active = self.active(c, disc, target);
+            while !active.is_empty() && rounds < MAX_ROUNDS {
+                active = self.round(&active, c, disc, target, options, &mut budget_hit, square);
+                rounds += 1;
+            }
+            if required == 0 || level >= MAX_LEVELS || rounds >= MAX_ROUNDS {
+                break;
+            }
+            if self.welded_within(c, r) >= required || budget_hit.iter().any(|&b| b) {
+                break;
+            }
+            // Not enough vertices in the radius (the paper's rule): halve the target there.
+            level += 1;
+            target *= 0.5;
+            disc = r;
+        }
+
+        // Displacement, one value per welded vertex.
+        let up = self.up.vector();
+        let clamp = profile.lip_clamp(r);
+        let mut deltas: FxMap<u32, f64> = FxMap::default();
+        let mut seen: FxMap<u64, ()> = FxMap::default();
+        let mut in_radius = vec![0usize; self.tiles.len()];
+        let mut moved = vec![0usize; self.tiles.len()];
+        let mut touched = vec![false; self.tiles.len()];
+        let mut welded_in: FxMap<u32, ()> = FxMap::default();
+        let list = std::mem::take(&mut self.scratch.known_list);
+        for &t in &list {
+            if !meets_disc(self.tri_2d(t), c, outer) {
+                continue;
+            }
+            touched[t.tile as usize] = true;
+            for v in self.corners(t) {
+                let key = vkey(t.tile, v);
+                if seen.insert(key, ()).is_some() {
+                    continue;
+                }
+                let w = self.weld_of(t.tile, v);
+                let p = self.pos(key);
+                let tile = &mut self.tiles[t.tile as usize];
+                let disp = tile.displacement[v as usize];
+                let delta = *deltas.entry(w).or_insert_with(|| {
+                    let d = (self.up.horizontal(p) - c).length();
+                    if d <= r {
+                        -profile.bowl(r, d)
+                    } else if d < outer {
+                        profile.lip(r, d).min(clamp - disp).max(0.0)
+                    } else {
+                        0.0
+                    }
+                });
+                let d = (self.up.horizontal(p) - c).length();
+                if d <= r {
+                    in_radius[t.tile as usize] += 1;
+                    welded_in.insert(w, ());
+                }
+                if delta != 0.0 {
+                    tile.mesh.positions[v as usize] = p + up * delta;
+                    tile.displacement[v as usize] = disp + delta;
+                    moved[t.tile as usize] += 1;
+                }
+            }
+        }
+        self.scratch.known_list = list;
+        self.recompute_normals(&deltas, square);
+
+        let tiles = (0..self.tiles.len())
+            .filter(|&i| touched[i])
+            .map(|i| TileOutcome {
+                tile: i,
+                vertices_before: before[i].0,
+                vertices_after: self.tiles[i].mesh.positions.len(),
+                triangles_before: before[i].1,
+                triangles_after: self.tiles[i].mesh.indices.len(),
+                vertices_in_radius: in_radius[i],
+                vertices_moved: moved[i],
+                budget_reached: budget_hit[i],
+            })
+            .collect();
+        Ok(CraterOutcome {
+            tiles,
+            vertices_in_radius: welded_in.len(),
+            vertices_required: required,
+            max_edge: target,
+            rounds,
+            budget_reached: budget_hit.iter().any(|&b| b),
+        })
+    }
+
+    /// Known triangles meeting the disc whose longest edge is above `target`.
+    fn active(&mut self, c: DVec2, disc: f64, target: f64) -> Vec<TriRef> {
+        let list = self.scratch.known_list.clone();
+        list.into_iter()
+            .filter(|&t| self.is_active(t, c, disc, target))
+            .collect()
+    }
+
+    fn is_active(&mut self, t: TriRef, c: DVec2, disc: f64, target: f64) -> bool {
+        let p = self.tri_pos(t);
+        let keys = self.tri_keys(t);
+        let (_, len) = longest_edge(p, keys);
+        len > target && meets_disc(p.map(|q| self.up.horizontal(q)), c, disc)
+    }
+
+    /// Distinct welded vertices of known triangles within `r` of `c`.
+    fn welded_within(&mut self, c: DVec2, r: f64) -> usize {
+        let mut set: FxMap<u32, ()> = FxMap::default();
+        let list = self.scratch.known_list.clone();
+        for t in list {
+            let w = self.tri_weld(t);
+            for (k, p) in self.tri_pos(t).into_iter().enumerate() {
+                if (self.up.horizontal(p) - c).length() <= r {
+                    set.insert(w[k], ());
+                }
+            }
+        }
+        set.len()
+    }
+
+    /// One refinement round: marks the longest edge of every active triangle, splits every
+    /// marked edge the budget allows on all triangles having it, returns the children
+    /// still active.
+    #[allow(clippy::too_many_arguments)]
+    fn round(
+        &mut self,
+        active: &[TriRef],
+        c: DVec2,
+        disc: f64,
+        target: f64,
+        options: &CraterOptions,
+        budget_hit: &mut [bool],
+        square: (DVec2, DVec2),
+    ) -> Vec<TriRef> {
+        // Marks: (priority, key, ends).
+        let mut marks: Vec<(f64, u64, DVec2, DVec2)> = Vec::with_capacity(active.len());
+        let mut marked: FxMap<u64, ()> = FxMap::default();
+        let outer = disc.max(1e-300);
+        for &t in active {
+            let p = self.tri_pos(t);
+            let keys = self.tri_keys(t);
+            let (i, len) = longest_edge(p, keys);
+            if marked.insert(keys[i], ()).is_some() {
+                continue;
+            }
+            let (a, b) = (self.up.horizontal(p[i]), self.up.horizontal(p[(i + 1) % 3]));
+            let d = (((a + b) * 0.5) - c).length();
+            // Longest and nearest first when the budget binds.
+            let priority = len * (1.0 - d / (outer * 4.0)).max(0.05);
+            marks.push((priority, keys[i], a, b));
+        }
+        marks.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+
+        // Accept marks within the budget; record which edges of which triangle split.
+        let mut masks: FxMap<TriRef, u8> = FxMap::default();
+        let mut pairs: FxMap<(u32, u32, u32), ()> = FxMap::default();
+        let mut pending = vec![0usize; self.tiles.len()];
+        let mut cost: Vec<(u32, usize)> = Vec::new();
+        let mut slots: Vec<(TriRef, usize, (u32, u32, u32))> = Vec::new();
+        for &(_, key, a, b) in &marks {
+            self.complete_edge(key, a, b, square);
+            let tris = self.scratch.edges.get(&key).cloned().unwrap_or_default();
+            cost.clear();
+            slots.clear();
+            for t in tris {
+                let keys = self.tri_keys(t);
+                let Some(j) = keys.iter().position(|&k| k == key) else {
+                    continue;
+                };
+                let v = self.corners(t);
+                let (ia, ib) = (v[j].min(v[(j + 1) % 3]), v[j].max(v[(j + 1) % 3]));
+                let pair = (t.tile, ia, ib);
+                let fresh = !pairs.contains_key(&pair) && !slots.iter().any(|s| s.2 == pair);
+                if fresh {
+                    match cost.iter_mut().find(|e| e.0 == t.tile) {
+                        Some(e) => e.1 += 1,
+                        None => cost.push((t.tile, 1)),
+                    }
+                }
+                slots.push((t, j, pair));
+            }
+            let over: Vec<u32> = cost
+                .iter()
+                .filter(|&&(tile, n)| {
+                    self.tiles[tile as usize].mesh.positions.len() + pending[tile as usize] + n
+                        > options.max_vertices
+                })
+                .map(|e| e.0)
+                .collect();
+            if !over.is_empty() {
+                for tile in over {
+                    budget_hit[tile as usize] = true;
+                }
+                continue;
+            }
+            for &(tile, n) in &cost {
+                pending[tile as usize] += n;
+            }
+            for &(t, j, pair) in &slots {
+                *masks.entry(t).or_insert(0) |= 1 << j;
+                pairs.insert(pair, ());
+            }
+        }
+
+        // Split.
+        let mut order: Vec<(TriRef, u8)> = masks.into_iter().collect();
+        order.sort_unstable();
+        let mut mids: FxMap<(u32, u32, u32), u32> = FxMap::default();
+        let mut next = Vec::new();
+        let mut children = std::mem::take(&mut self.scratch.children);
+        for (t, mask) in order {
+            self.unindex_edges(t);
+            let v = self.corners(t);
+            let mut mid = [None; 3];
+            for (j, slot) in mid.iter_mut().enumerate() {
+                if mask >> j & 1 == 0 {
+                    continue;
+                }
+                let (a, b) = (v[j], v[(j + 1) % 3]);
+                let pair = (t.tile, a.min(b), a.max(b));
+                let m = match mids.get(&pair) {
+                    Some(&m) => m,
+                    None => {
+                        let m = self.midpoint(t.tile, a, b);
+                        mids.insert(pair, m);
+                        m
+                    }
+                };
+                *slot = Some(m);
+            }
+            let tile = &self.tiles[t.tile as usize];
+            refine::split(v, mid, |i| tile.mesh.positions[i as usize], &mut children);
+            let surface = tile.mesh.surfaces[t.tri as usize];
+            for (k, &child) in children.iter().enumerate() {
+                let r = if k == 0 {
+                    self.tiles[t.tile as usize].mesh.indices[t.tri as usize] = child;
+                    self.index_edges(t);
+                    t
+                } else {
+                    let m = &mut self.tiles[t.tile as usize].mesh;
+                    let r = TriRef {
+                        tile: t.tile,
+                        tri: m.indices.len() as u32,
+                    };
+                    m.indices.push(child);
+                    m.surfaces.push(surface);
+                    let (lo, hi) = bounds2(self.tri_2d(r));
+                    self.grid.insert(r, lo, hi);
+                    self.add_known(r);
+                    r
+                };
+                if self.is_active(r, c, disc, target) {
+                    next.push(r);
+                }
+            }
+        }
+        self.scratch.children = children;
+        next
+    }
+
+    /// A new vertex of `tile` halfway between `a` and `b`, attributes interpolated.
+    fn midpoint(&mut self, tile: u32, a: u32, b: u32) -> u32 {
+        let t = &mut self.tiles[tile as usize];
+        let m = &mut t.mesh;
+        let (a, b) = (a as usize, b as usize);
+        // (pa + pb) / 2 is symmetric in IEEE arithmetic: both sides of a seam agree.
+        let p = (m.positions[a] + m.positions[b]) * 0.5;
+        let i = m.positions.len() as u32;
+        m.positions.push(p);
+        if let Some(n) = &mut m.normals {
+            let s = n[a] + n[b];
+            n.push(s.try_normalize().unwrap_or(n[a]));
+        }
+        if let Some(uv) = &mut m.uvs {
+            uv.push((uv[a] + uv[b]) * 0.5);
+        }
+        t.displacement
+            .push((t.displacement[a] + t.displacement[b]) * 0.5);
+        let w = self.scratch.weld.id(p);
+        self.scratch.vweld.insert(vkey(tile, i), w);
+        i
+    }
+
+    /// Area-weighted normals, across welded copies, for every vertex of a triangle that
+    /// has a moved vertex.
+    fn recompute_normals(&mut self, deltas: &FxMap<u32, f64>, square: (DVec2, DVec2)) {
+        if self.tiles.iter().all(|t| t.mesh.normals.is_none()) {
+            return;
+        }
+        let moved = |w: &u32| deltas.get(w).is_some_and(|&d| d != 0.0);
+        let list = self.scratch.known_list.clone();
+        let mut sums: FxMap<u32, DVec3> = FxMap::default();
+        let mut members: Vec<(u32, u32, u32)> = Vec::new();
+        for &t in &list {
+            let w = self.tri_weld(t);
+            if w.iter().any(moved) {
+                for (k, &wk) in w.iter().enumerate() {
+                    sums.entry(wk).or_insert(DVec3::ZERO);
+                    members.push((t.tile, self.corners(t)[k], wk));
+                }
+            }
+        }
+        if sums.is_empty() {
+            return;
+        }
+        let face = |p: [DVec3; 3]| (p[1] - p[0]).cross(p[2] - p[0]);
+        for &t in &list {
+            let w = self.tri_weld(t);
+            if w.iter().any(|x| sums.contains_key(x)) {
+                let n = face(self.tri_pos(t));
+                for wk in w {
+                    if let Some(s) = sums.get_mut(&wk) {
+                        *s += n;
+                    }
+                }
+            }
+        }
+        // Vertices outside the query square may have triangles this crater never saw.
+        let mut outside: Vec<u32> = sums
+            .keys()
+            .copied()
+            .filter(|&w| {
+                let p = self.up.horizontal(self.scratch.weld.reps[w as usize]);
+                p.x < square.0.x || p.y < square.0.y || p.x > square.1.x || p.y > square.1.y
+            })
+            .collect();
+        outside.sort_unstable();
+        for w in outside {
+            let p = self.up.horizontal(self.scratch.weld.reps[w as usize]);
+            let mut found = Vec::new();
+            self.grid.for_each(p, p, |t| found.push(t));
+            found.sort_unstable();
+            found.dedup();
+            for t in found {
+                if self.scratch.known.contains_key(&t) {
+                    continue;
+                }
+                let tw = self.tri_weld(t);
+                if let Some(k) = tw.iter().position(|&x| x == w) {
+                    let n = face(self.tri_pos(t));
+                    if let Some(s) = sums.get_mut(&w) {
+                        *s += n;
+                    }
+                    members.push((t.tile, self.corners(t)[k], w));
+                }
+            }
+        }
+        for (tile, v, w) in members {
+            let n = sums[&w];
+            if let Some(normals) = &mut self.tiles[tile as usize].mesh.normals {
+                if let Some(unit) = n.try_normalize() {
+                    normals[v as usize] = unit.as_vec3();
+                } else if normals[v as usize] == Vec3::ZERO {
+                    normals[v as usize] = self.up.vector().as_vec3();
+                }
+            }
+        }
+    }
+}

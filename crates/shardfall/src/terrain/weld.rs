@@ -1,0 +1,91 @@
+//! Per-crater welding of coincident vertices across tiles and attribute seams.
+//!
+//! Points within `tol` (max norm) of an earlier point get its id. Cells are `4 · tol`
+//! wide, so a point only looks into a neighbouring cell along an axis where it lies
+//! within `tol` of the cell's face: nearly always one hash look-up.
+
+use glam::DVec3;
+
+use crate::clip::FxMap;
+
+#[derive(Default)]
+pub(super) struct Weld {
+    tol: f64,
+    inv_cell: f64,
+    /// First representative in each cell; representatives chain by `next`.
+    heads: FxMap<[i64; 3], u32>,
+    next: Vec<u32>,
+    /// Position of each representative (the first point given that id).
+    pub reps: Vec<DVec3>,
+}
+
+const NONE: u32 = u32::MAX;
+
+impl Weld {
+    pub fn reset(&mut self, tol: f64) {
+        self.tol = tol;
+        self.inv_cell = 1.0 / (4.0 * tol);
+        self.heads.clear();
+        self.next.clear();
+        self.reps.clear();
+    }
+
+    fn cell(&self, p: DVec3) -> ([i64; 3], [f64; 3]) {
+        let q = p * self.inv_cell;
+        let f = q.floor();
+        (
+            [f.x as i64, f.y as i64, f.z as i64],
+            [q.x - f.x, q.y - f.y, q.z - f.z],
+        )
+    }
+
+    fn find_in(&self, cell: [i64; 3], p: DVec3) -> Option<u32> {
+        let mut r = *self.heads.get(&cell)?;
+        while r != NONE {
+            let d = (self.reps[r as usize] - p).abs();
+            if d.x <= self.tol && d.y <= self.tol && d.z <= self.tol {
+                return Some(r);
+            }
+            r = self.next[r as usize];
+        }
+        None
+    }
+
+    /// The id of `p`: an earlier point within `tol`, else a new id.
+    pub fn id(&mut self, p: DVec3) -> u32 {
+        let (cell, frac) = self.cell(p);
+        if let Some(r) = self.find_in(cell, p) {
+            return r;
+        }
+        // A quarter cell is `tol`: only neighbours across a face that close can hold a match.
+        let near = |f: f64| -> ([i64; 2], usize) {
+            if f < 0.25 {
+                ([0, -1], 2)
+            } else if f > 0.75 {
+                ([0, 1], 2)
+            } else {
+                ([0, 0], 1)
+            }
+        };
+        let (nx, ny, nz) = (near(frac[0]), near(frac[1]), near(frac[2]));
+        for &dx in &nx.0[..nx.1] {
+            for &dy in &ny.0[..ny.1] {
+                for &dz in &nz.0[..nz.1] {
+                    if (dx, dy, dz) == (0, 0, 0) {
+                        continue;
+                    }
+                    let c = [cell[0] + dx, cell[1] + dy, cell[2] + dz];
+                    if let Some(r) = self.find_in(c, p) {
+                        return r;
+                    }
+                }
+            }
+        }
+        let id = self.reps.len() as u32;
+        self.reps.push(p);
+        let head = self.heads.entry(cell).or_insert(NONE);
+        self.next.push(*head);
+        *head = id;
+        id
+    }
+}
