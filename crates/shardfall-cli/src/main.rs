@@ -1,10 +1,12 @@
-//! `shardfall`: generate fracture patterns, fracture meshes, inspect files, run the demo.
+//! `shardfall`: generate fracture patterns, fracture meshes, dig craters, inspect files,
+//! run the demo.
 //!
 //! Exit codes: 0 on success, 2 for bad usage or bad input (unreadable or malformed files,
 //! invalid meshes or patterns, absurd parameters), 1 for anything else. Errors print
 //! their whole chain, `error: ...` then one `  caused by: ...` line per cause.
 
 mod args;
+mod crater;
 mod demo;
 mod fracture;
 mod inspect;
@@ -30,6 +32,8 @@ enum Command {
     Pattern(pattern::PatternArgs),
     /// Fracture a closed mesh with a pattern placed at an impact point.
     Fracture(fracture::FractureArgs),
+    /// Dig a crater into ground meshes (every node) or a heightfield (.png + .json).
+    Crater(crater::CraterArgs),
     /// Describe a mesh file (per node) or a pattern file (.json).
     Inspect(inspect::InspectArgs),
     /// Fracture a built-in scene (a building and a boulder) and write the result.
@@ -57,6 +61,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Pattern(a) => pattern::run(&a),
         Command::Fracture(a) => fracture::run(&a),
+        Command::Crater(a) => crater::run(&a),
         Command::Inspect(a) => inspect::run(&a),
         Command::Demo(a) => demo::run(&a),
     };
@@ -92,6 +97,7 @@ fn exit_code(err: &anyhow::Error) -> u8 {
             || e.is::<shardfall::mesh::io::IoError>()
             || e.is::<shardfall::mesh::MeshError>()
             || e.is::<shardfall::pattern::PatternError>()
+            || e.is::<shardfall::terrain::CraterError>()
             || e.downcast_ref::<FractureError>()
                 .is_some_and(|f| !matches!(f, FractureError::Internal(_)))
     });

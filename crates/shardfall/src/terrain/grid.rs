@@ -16,6 +16,7 @@ pub(super) struct TriRef {
     pub tri: u32,
 }
 
+#[derive(Clone)]
 pub(super) struct Grid {
     origin: DVec2,
     inv_cell: f64,

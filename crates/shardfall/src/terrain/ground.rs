@@ -129,7 +129,7 @@ pub struct CraterOutcome {
 }
 
 /// Per-crater working memory, kept between craters.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Scratch {
     weld: Weld,
     /// `(tile << 32) | vertex` → weld id.
@@ -142,12 +142,15 @@ struct Scratch {
     /// Edges whose triangles were all found by a grid query.
     queried: FxMap<u64, ()>,
     children: Vec<[u32; 3]>,
+    /// Triangles per tile when the crater began: later ones are this crater's, all known.
+    first_new: Vec<u32>,
 }
 
 /// Ground tiles prepared for craters: the spatial grid and the per-vertex state.
 ///
 /// Preparation is linear in the number of triangles; a crater then costs time in
 /// proportion to the triangles near it (and those it creates), not to the tile size.
+#[derive(Clone)]
 pub struct Ground {
     tiles: Vec<GroundTile>,
     up: UpAxis,
@@ -357,7 +360,8 @@ impl Ground {
         let mut found = Vec::new();
         self.grid.for_each(mid, mid, |t| found.push(t));
         for t in found {
-            if self.scratch.known.contains_key(&t) {
+            let new = t.tri >= self.scratch.first_new[t.tile as usize];
+            if new || self.scratch.known.contains_key(&t) {
                 continue;
             }
             if self.tri_keys(t).contains(&key) {
@@ -406,6 +410,7 @@ impl Ground {
             .iter()
             .map(|t| (t.mesh.positions.len(), t.mesh.indices.len()))
             .collect();
+        self.scratch.first_new = before.iter().map(|b| b.1 as u32).collect();
         let mut found = Vec::new();
         self.grid.for_each(square.0, square.1, |t| found.push(t));
         found.sort_unstable();
@@ -429,7 +434,8 @@ impl Ground {
                 active = self.round(&active, c, disc, target, options, &mut budget_hit, square);
                 rounds += 1;
             }
-            if required == 0 || level >= MAX_LEVELS || rounds >= MAX_ROUNDS {
+            let missed = self.scratch.known_list.is_empty();
+            if missed || required == 0 || level >= MAX_LEVELS || rounds >= MAX_ROUNDS {
                 break;
             }
             if self.welded_within(c, r) >= required || budget_hit.iter().any(|&b| b) {

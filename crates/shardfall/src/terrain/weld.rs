@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use crate::clip::FxMap;
 
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub(super) struct Weld {
     tol: f64,
     inv_cell: f64,
