@@ -75,11 +75,19 @@ pub fn run(a: &PrepareArgs) -> anyhow::Result<()> {
         if a.text {
             print!("{}", repaired.report);
         }
+        // Custom vertex attributes stay only on meshes repair left as they were: a
+        // repaired mesh has other vertices.
+        let attributes = if repaired.report.unchanged {
+            node.attributes
+        } else {
+            Default::default()
+        };
         reports.push(repaired.report);
         out.push(OutputNode {
             name: node.name,
             mesh: repaired.mesh,
             extras: node.extras.unwrap_or(Value::Null),
+            attributes,
         });
     }
     let repair_ms = start.elapsed().as_secs_f64() * 1e3;

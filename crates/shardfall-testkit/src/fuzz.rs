@@ -20,8 +20,11 @@ use shardfall::placement::Placement;
 /// fuzzer down).
 pub const MAX_INPUT: usize = 1 << 16;
 
+/// A fuzz harness: runs one input, panics on a broken invariant.
+pub type Harness = fn(&[u8]);
+
 /// The fuzz targets, by name (`fuzz/fuzz_targets/<name>.rs`).
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+pub const TARGETS: &[(&str, Harness)] = &[
     ("gltf", gltf),
     ("obj", obj),
     ("ply", ply),
@@ -43,7 +46,11 @@ fn check_nodes(nodes: &[LoadedNode]) {
             .validate()
             .unwrap_or_else(|e| panic!("loaded node {:?} fails validation: {e}", node.name));
         let _ = report;
-        assert_eq!(m.surfaces.len(), m.indices.len(), "one surface per triangle");
+        assert_eq!(
+            m.surfaces.len(),
+            m.indices.len(),
+            "one surface per triangle"
+        );
     }
 }
 

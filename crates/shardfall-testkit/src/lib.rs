@@ -21,8 +21,8 @@
 mod cells;
 mod check;
 mod data;
-pub mod fuzz;
 pub mod fixtures;
+pub mod fuzz;
 
 pub use cells::{check_bond_areas, check_inside_cell, check_shared_vertices, point_in_cell};
 pub use check::{check_closed_manifold, check_oriented_outward, volume};

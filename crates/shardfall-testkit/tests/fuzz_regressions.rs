@@ -29,7 +29,11 @@ fn every_seed_and_regression_input_passes_its_harness() {
         {
             let bytes = std::fs::read(path).unwrap();
             let outcome = std::panic::catch_unwind(|| harness(&bytes));
-            assert!(outcome.is_ok(), "{name} harness fails on {}", path.display());
+            assert!(
+                outcome.is_ok(),
+                "{name} harness fails on {}",
+                path.display()
+            );
             ran += 1;
         }
     }

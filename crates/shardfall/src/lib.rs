@@ -1,7 +1,7 @@
 //! # Shardfall
 //!
 //! Run-time destruction of environment meshes: buildings crumble into rock-like pieces,
-//! trees splinter. This crate is the engine-agnostic core: mesh I/O, seeded fracture
+//! trees splinter, the ground craters ([`terrain`]). This crate is the engine-agnostic core: mesh I/O, seeded fracture
 //! patterns, and an exact, watertight Voronoi cutter.
 //!
 //! ```
@@ -31,6 +31,7 @@ pub mod pattern;
 pub mod placement;
 pub mod repair;
 pub mod shell;
+pub mod terrain;
 pub mod winding;
 
 /// The types most programs need.
@@ -40,4 +41,7 @@ pub mod prelude {
     pub use crate::mesh::{Mesh, SurfaceId};
     pub use crate::pattern::{Material, Pattern, PatternLibrary, SitePacking};
     pub use crate::placement::Placement;
+    pub use crate::terrain::{
+        CraterError, CraterOptions, CraterProfile, Ground, GroundOptions, GroundTile, UpAxis,
+    };
 }

@@ -15,4 +15,5 @@ mod cut;
 mod cutter;
 pub(crate) mod triangulate;
 
+pub(crate) use cut::FxMap;
 pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer};

@@ -141,10 +141,8 @@ pub fn extract(grid: &Grid, values: &[f64], level: f64) -> Mesh {
                                 ((level - va) / (vb - va)).clamp(1e-6, 1.0 - 1e-6)
                             };
                             let t = if t.is_finite() { t } else { 0.5 };
-                            let (xa, xb) = (
-                                grid.point(pa.0, pa.1, pa.2),
-                                grid.point(pb.0, pb.1, pb.2),
-                            );
+                            let (xa, xb) =
+                                (grid.point(pa.0, pa.1, pa.2), grid.point(pb.0, pb.1, pb.2));
                             positions.push(xa + (xb - xa) * t);
                             (positions.len() - 1) as u32
                         })
@@ -187,7 +185,12 @@ fn tet_triangles(ins: [bool; 4]) -> Vec<[(usize, usize); 3]> {
 /// Tetrahedron corner positions in a reference frame, for orientation decisions only.
 /// Every tetrahedron of [`TETS`] is the image of this one under an affine map of positive
 /// determinant, which keeps the sign of `normal · (outside − inside)`.
-const REF: [[f64; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+const REF: [[f64; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+];
 
 fn mid(e: (usize, usize)) -> DVec3 {
     (DVec3::from_array(REF[e.0]) + DVec3::from_array(REF[e.1])) * 0.5

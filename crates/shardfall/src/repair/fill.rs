@@ -142,7 +142,10 @@ pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result
             return Err(Open::Degenerate);
         }
         let loops = vec![(0..n as u32).collect::<Vec<u32>>()];
-        patch.fallback = triangulate(&project(), &loops, &mut local);
+        triangulate(&project(), &loops, &mut local);
+        // Unlike the paths above, this one may use diagonals that are mesh edges: its
+        // triangles go through the conflict check.
+        patch.fallback = true;
     }
     // Every patch triangle must have area (a loop with collinear stretches that no
     // triangulation can avoid stays open rather than gain zero-area triangles).

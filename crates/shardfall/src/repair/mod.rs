@@ -579,9 +579,32 @@ pub fn repair_object(
     } else {
         Vec::new()
     };
+    // A patch triangle on the (welded) corners of a kept triangle or of an earlier
+    // patch triangle (its reverse, a zero-volume pillow, or the same triangle filled
+    // from two loops through split copies of one vertex) is dropped, even where its
+    // edges are free.
+    if !patches.is_empty() {
+        let mut sets: weld::GridMap<[u32; 3], ()> = weld::GridMap::default();
+        for tri in &cand_w[..tris.len()] {
+            let mut s = *tri;
+            s.sort_unstable();
+            sets.insert(s, ());
+        }
+        for t in tris.len()..cand_w.len() {
+            let mut s = cand_w[t];
+            s.sort_unstable();
+            if sets.insert(s, ()).is_some() {
+                alive[t] = false;
+                report.conflicts_dropped += 1;
+            }
+        }
+    }
     if !conflicts.is_empty() {
         let mut used: weld::GridMap<(u32, u32, u32), u8> = weld::GridMap::default();
         for &t in &conflicts {
+            if !alive[t as usize] {
+                continue;
+            }
             let (c, tri) = (cand_comp[t as usize], cand_w[t as usize]);
             let sides = [0, 1, 2].map(|e| {
                 let (a, b) = (tri[e], tri[(e + 1) % 3]);

@@ -15,6 +15,9 @@ const NUDGE: f64 = 1e-3;
 /// Upper bound of the move as a fraction of the shortest incident edge.
 const NUDGE_EDGE: f64 = 1e-2;
 
+/// Appends a vertex (position, normal, UV) to the output mesh and returns its index.
+type PushVertex<'a> = dyn FnMut(&mut Mesh, DVec3, DVec3, Option<Vec2>) -> u32 + 'a;
+
 /// Bits of a position, `-0.0` read as `0.0` (the weld key of the output).
 fn key(p: DVec3) -> [u64; 3] {
     [
@@ -101,10 +104,10 @@ pub(super) fn build(
     }
     // Stretch: mean cos between the vertex normal and its faces, angle-weighted.
     let mut cos_sum = vec![0.0f64; nf];
-    for k in 0..n {
-        for i in 0..3 {
+    for (k, (corner_angles, fnormal)) in angles.iter().zip(&face_normal).enumerate().take(n) {
+        for (i, angle) in corner_angles.iter().enumerate() {
             let f = s.fan[3 * k + i] as usize;
-            cos_sum[f] += angles[k][i] * normal[f].dot(face_normal[k]);
+            cos_sum[f] += angle * normal[f].dot(*fnormal);
         }
     }
     let (d_out, d_in) = match options.side {
@@ -173,26 +176,22 @@ pub(super) fn build(
         (out.positions.len() - 1) as u32
     };
     let mut ids: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut vertex =
-        |out: &mut Mesh,
-         src: u32,
-         f: u32,
-         push: &mut dyn FnMut(&mut Mesh, DVec3, DVec3, Option<Vec2>) -> u32| {
-            *ids.entry((src, f)).or_insert_with(|| {
-                let fu = f as usize;
-                let mut nrm = normal[fu];
-                if let Some(sn) = src_normals {
-                    let sn = sn[src as usize].as_dvec3();
-                    if sn.length_squared() > 0.0 {
-                        nrm = if sn.dot(nrm) >= 0.0 { sn } else { -sn };
-                    }
+    let mut vertex = |out: &mut Mesh, src: u32, f: u32, push: &mut PushVertex| {
+        *ids.entry((src, f)).or_insert_with(|| {
+            let fu = f as usize;
+            let mut nrm = normal[fu];
+            if let Some(sn) = src_normals {
+                let sn = sn[src as usize].as_dvec3();
+                if sn.length_squared() > 0.0 {
+                    nrm = if sn.dot(nrm) >= 0.0 { sn } else { -sn };
                 }
-                let uv = src_uvs.map(|u| u[src as usize]);
-                let o = push(out, outer[fu], nrm, uv);
-                push(out, inner[fu], -nrm, uv);
-                o
-            })
-        };
+            }
+            let uv = src_uvs.map(|u| u[src as usize]);
+            let o = push(out, outer[fu], nrm, uv);
+            push(out, inner[fu], -nrm, uv);
+            o
+        })
+    };
     for k in 0..n {
         let v: [u32; 3] =
             std::array::from_fn(|i| vertex(&mut out, s.corners[k][i], s.fan[3 * k + i], &mut push));

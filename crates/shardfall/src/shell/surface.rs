@@ -252,13 +252,13 @@ impl Surface {
         let mut fan = vec![NONE; 3 * n];
         let mut ids = vec![NONE; 3 * n];
         let mut fans = 0u32;
-        for c in 0..3 * n {
+        for (c, slot) in fan.iter_mut().enumerate() {
             let r = find(&mut parent, c as u32) as usize;
             if ids[r] == NONE {
                 ids[r] = fans;
                 fans += 1;
             }
-            fan[c] = ids[r];
+            *slot = ids[r];
         }
         let mut seen = vec![false; positions.len()];
         let mut distinct = 0;

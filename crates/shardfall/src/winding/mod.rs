@@ -223,7 +223,8 @@ fn is_degenerate(a: DVec3, b: DVec3, c: DVec3) -> bool {
     let (u, v) = (b - a, c - a);
     let cross = u.cross(v).length();
     // Also catches NaN (the comparison is false), though validated meshes have none.
-    !(cross > u.length() * v.length() * (1.0 / (1u64 << 40) as f64))
+    let tolerance = u.length() * v.length() * (1.0 / (1u64 << 40) as f64);
+    cross.partial_cmp(&tolerance) != Some(std::cmp::Ordering::Greater)
 }
 
 /// Relative size of `a·(b×c)` below which `p` counts as in the triangle's plane.

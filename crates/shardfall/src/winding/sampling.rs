@@ -28,7 +28,10 @@ pub fn solid_volume_by_sampling(
 ) -> (f64, f64) {
     let (lo, hi) = bounds;
     let size = hi - lo;
-    if samples == 0 || !(size.min_element() > 0.0) || !size.is_finite() {
+    if samples == 0
+        || size.min_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        || !size.is_finite()
+    {
         return (0.0, 0.0);
     }
     let mut n = (samples as f64).cbrt().round().max(1.0) as usize;
