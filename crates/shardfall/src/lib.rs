@@ -27,6 +27,7 @@ pub mod clip;
 pub mod fragment;
 pub mod math;
 pub mod mesh;
+pub mod object;
 pub mod pattern;
 pub mod placement;
 pub mod repair;

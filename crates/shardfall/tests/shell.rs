@@ -488,8 +488,7 @@ fn real_meshes_thicken_to_closed_outward_manifolds() {
 /// volumes add up to `1000 − 9.4³`. Needs the caps to use the winding number of all
 /// components together (or nested components grouped) in `clip/caps.rs`.
 #[test]
-#[ignore = "open problem: the cutter caps nested components separately, so hollow shells (closed input in shell mode) give open fragments"]
-fn bug_hollow_box_shell_fractures_into_open_fragments() {
+fn hollow_box_shell_fractures_into_closed_fragments() {
     let b = primitives::box_at(DVec3::ZERO, DVec3::splat(10.0));
     let shell = thicken(&b, 0.3, &inward()).unwrap();
     let pattern = Pattern::concrete(32, 7, SitePacking::Uniform).unwrap();

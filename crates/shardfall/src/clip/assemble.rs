@@ -169,6 +169,9 @@ impl Cut<'_> {
                 }
                 piece_of.push(scratch.piece[r]);
             }
+            if pieces > 1 {
+                pieces = merge_cavities(&tris, &mut piece_of, pieces, &self.pool.pos);
+            }
             // Triangles by piece (counting sort, stable).
             piece_start.clear();
             piece_start.resize(pieces as usize + 1, 0);
@@ -464,4 +467,65 @@ fn interp_uv(mesh: &Mesh, attr: Attr) -> Vec2 {
                 + u[c[2] as usize] * w[2] as f32
         }
     }
+}
+
+/// Joins each piece of negative volume (the wall of a cavity that lies inside the cell
+/// without touching its faces) to the smallest piece of positive volume around it, so a
+/// fragment with a hollow is one fragment. Pieces are renumbered by first triangle; the
+/// new count is returned. Pieces that are all positive cost one volume pass.
+fn merge_cavities<S>(
+    tris: &[(S, [u32; 3])],
+    piece_of: &mut [u32],
+    pieces: u32,
+    pos: &[DVec3],
+) -> u32 {
+    let n = pieces as usize;
+    let mut origin: Vec<Option<DVec3>> = vec![None; n];
+    let mut volume = vec![0.0f64; n];
+    let mut first = vec![usize::MAX; n];
+    for (i, (_, v)) in tris.iter().enumerate() {
+        let k = piece_of[i] as usize;
+        let [a, b, c] = v.map(|x| pos[x as usize]);
+        let o = *origin[k].get_or_insert(a);
+        volume[k] += (a - o).dot((b - o).cross(c - o)) / 6.0;
+        if first[k] == usize::MAX {
+            first[k] = i;
+        }
+    }
+    if volume.iter().all(|v| *v >= 0.0) {
+        return pieces;
+    }
+    let winding = |k: usize, p: DVec3| -> f64 {
+        let mut sum = 0.0;
+        for (i, (_, v)) in tris.iter().enumerate() {
+            if piece_of[i] as usize == k {
+                let [a, b, c] = v.map(|x| pos[x as usize]);
+                sum += crate::winding::solid_angle(a, b, c, p);
+            }
+        }
+        sum / (4.0 * std::f64::consts::PI)
+    };
+    let mut target: Vec<u32> = (0..pieces).collect();
+    for cav in (0..n).filter(|&k| volume[k] < 0.0) {
+        let [a, b, c] = tris[first[cav]].1.map(|x| pos[x as usize]);
+        let p = (a + b + c) / 3.0;
+        let host = (0..n)
+            .filter(|&k| volume[k] > -volume[cav])
+            .filter(|&k| (winding(k, p) - 1.0).abs() < 0.5)
+            .min_by(|&x, &y| volume[x].total_cmp(&volume[y]));
+        if let Some(h) = host {
+            target[cav] = h as u32;
+        }
+    }
+    let mut renumber = vec![u32::MAX; n];
+    let mut next = 0u32;
+    for p in piece_of.iter_mut() {
+        let g = target[*p as usize] as usize;
+        if renumber[g] == u32::MAX {
+            renumber[g] = next;
+            next += 1;
+        }
+        *p = renumber[g];
+    }
+    next
 }

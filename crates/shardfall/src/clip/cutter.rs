@@ -207,7 +207,8 @@ impl Fracturer {
         for &t in &analysis.reversed_pairs {
             comp_of_tri[t as usize] = super::cut::DROPPED;
         }
-        let components = (analysis.count, comp_of_tri);
+        let count = group_cavities(&topo, &mut comp_of_tri, analysis.count);
+        let components = (count, comp_of_tri);
         let mut cut = Cut::new(&complex, mesh, &topo, components, grid, placement, options)?;
         cut.reversed_dropped = analysis.reversed_pairs.len();
         let t3 = std::time::Instant::now();
@@ -229,6 +230,85 @@ impl Fracturer {
         self.stats = stats;
         Ok(set)
     }
+}
+
+/// Joins every cavity (a closed component of negative volume, such as the inner wall of
+/// a hollow shell) to the smallest component of positive volume around it, so that caps
+/// and the inside tests see the solid between them: the winding numbers of the two add
+/// up to 1 in the wall and to 0 in the hollow. Components are renumbered densely by
+/// lowest triangle; their count is returned. Meshes without a cavity are left as they
+/// are (no work beyond one volume pass).
+fn group_cavities(topo: &Topology, comp_of_tri: &mut [u32], count: usize) -> usize {
+    use super::cut::DROPPED;
+    if count < 2 {
+        return count;
+    }
+    let pos = &topo.welded_positions;
+    let mut origin: Vec<Option<glam::DVec3>> = vec![None; count];
+    let mut volume = vec![0.0f64; count];
+    let mut first = vec![u32::MAX; count];
+    for (t, &[a, b, c]) in topo.triangles.iter().enumerate() {
+        let k = comp_of_tri[t];
+        if k == DROPPED {
+            continue;
+        }
+        let k = k as usize;
+        let (pa, pb, pc) = (pos[a as usize], pos[b as usize], pos[c as usize]);
+        let o = *origin[k].get_or_insert(pa);
+        volume[k] += (pa - o).dot((pb - o).cross(pc - o)) / 6.0;
+        if first[k] == u32::MAX {
+            first[k] = t as u32;
+        }
+    }
+    let cavities: Vec<usize> = (0..count)
+        .filter(|&k| volume[k] < 0.0 && first[k] != u32::MAX)
+        .collect();
+    if cavities.is_empty() {
+        return count;
+    }
+    // Winding number of component `k` at `p` (solid angles; only cavities pay this).
+    let winding = |k: usize, p: glam::DVec3| -> f64 {
+        let mut sum = 0.0;
+        for (t, &[a, b, c]) in topo.triangles.iter().enumerate() {
+            if comp_of_tri[t] as usize == k {
+                sum += crate::winding::solid_angle(
+                    pos[a as usize],
+                    pos[b as usize],
+                    pos[c as usize],
+                    p,
+                );
+            }
+        }
+        sum / (4.0 * std::f64::consts::PI)
+    };
+    let mut target: Vec<u32> = (0..count as u32).collect();
+    for &cav in &cavities {
+        // A point of the cavity's surface: the centroid of its first triangle.
+        let [a, b, c] = topo.triangles[first[cav] as usize];
+        let p = (pos[a as usize] + pos[b as usize] + pos[c as usize]) / 3.0;
+        let host = (0..count)
+            .filter(|&k| volume[k] > 0.0 && volume[k] > -volume[cav])
+            .filter(|&k| (winding(k, p) - 1.0).abs() < 0.5)
+            .min_by(|&x, &y| volume[x].total_cmp(&volume[y]));
+        if let Some(h) = host {
+            target[cav] = h as u32;
+        }
+    }
+    // Dense renumbering by lowest triangle.
+    let mut renumber = vec![u32::MAX; count];
+    let mut next = 0u32;
+    for k in comp_of_tri.iter_mut() {
+        if *k == DROPPED {
+            continue;
+        }
+        let g = target[*k as usize] as usize;
+        if renumber[g] == u32::MAX {
+            renumber[g] = next;
+            next += 1;
+        }
+        *k = renumber[g];
+    }
+    next as usize
 }
 
 /// Brings the mesh into the pattern frame on the exact grid and welds vertices that land on
