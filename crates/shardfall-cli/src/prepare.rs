@@ -32,6 +32,9 @@ pub struct PrepareArgs {
     /// Largest hole filled, in boundary edges, or `all`.
     #[arg(long, value_parser = hole_edges, default_value = "1000")]
     max_hole_edges: usize,
+    /// Also fill loops that look like the border of a sheet (a card, a single wall).
+    #[arg(long)]
+    fill_sheets: bool,
 }
 
 fn tolerance(s: &str) -> Result<f64, String> {
@@ -64,7 +67,8 @@ pub fn run(a: &PrepareArgs) -> anyhow::Result<()> {
     let opts = RepairOptions::default()
         .with_weld_tolerance(a.weld_tolerance)
         .with_fill_holes(!a.no_fill_holes)
-        .with_max_hole_edges(a.max_hole_edges);
+        .with_max_hole_edges(a.max_hole_edges)
+        .with_fill_sheets(a.fill_sheets);
 
     let start = Instant::now();
     let mut out = Vec::with_capacity(nodes.len());

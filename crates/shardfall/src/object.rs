@@ -236,6 +236,9 @@ pub enum Path {
 pub struct PartCounts {
     /// Closed components fractured as they are (shell mode: thickened components).
     pub closed: usize,
+    /// Open components that enclose a volume and closed when their remaining holes
+    /// were filled whatever their size or look.
+    pub refilled: usize,
     /// Open components replaced by their winding-number solid.
     pub enclosed: usize,
     /// Sheets fractured as plates.
@@ -392,9 +395,9 @@ impl Run<'_> {
     /// that no other path can fix.
     fn attempt(&mut self, object: &str, mesh: &Mesh) -> Result<Attempt, ObjectError> {
         let t = Instant::now();
-        let result = self
-            .fracturer
-            .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
+        let result =
+            self.fracturer
+                .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
         self.timings.fracture += ms(t);
         let set = match result {
             Ok(set) => set,
@@ -411,6 +414,7 @@ impl Run<'_> {
         let t = Instant::now();
         let ok =
             self.fracturer.last_stats().cap_failures == 0 && set.fragments.iter().all(is_sound);
+
         self.timings.check += ms(t);
         if ok {
             Ok(Attempt::Closed(set, mesh.signed_volume()))
@@ -446,10 +450,11 @@ impl Run<'_> {
         if !fill {
             opts = opts.with_fill_holes(false);
         }
-        let repaired = repair_object(object, mesh, &opts).map_err(|source| ObjectError::Repair {
-            object: object.to_string(),
-            source,
-        })?;
+        let repaired =
+            repair_object(object, mesh, &opts).map_err(|source| ObjectError::Repair {
+                object: object.to_string(),
+                source,
+            })?;
         self.timings.repair += ms(t);
         report.repair = Some(repaired.report.clone());
         Ok(repaired)
@@ -463,9 +468,9 @@ impl Run<'_> {
     ) -> Result<FragmentSet, ObjectError> {
         // 1. Direct.
         let t = Instant::now();
-        let direct = self
-            .fracturer
-            .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
+        let direct =
+            self.fracturer
+                .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
         self.timings.fracture += ms(t);
         match direct {
             Ok(set) => {
@@ -500,7 +505,9 @@ impl Run<'_> {
         }
         // 2. Repaired, as one.
         let repaired = self.repair(object, mesh, true, report)?;
-        if repaired.report.closed_after && !repaired.report.unchanged {
+        // The cutter's test of closedness (by position, on its grid) decides: repair's
+        // own `closed_after` also asks one fan per vertex, which cutting does not need.
+        if repaired.report.boundary_edges_after == 0 && !repaired.report.unchanged {
             if let Attempt::Closed(set, volume) = self.attempt(object, &repaired.mesh)? {
                 report.path = Path::Repaired;
                 report.solid_volume = volume;
@@ -529,18 +536,38 @@ impl Run<'_> {
                     out.add(set, v, &mut self.parts);
                     continue;
                 }
-                // Self-intersecting or otherwise uncuttable: its winding-number solid.
-                match self.closure(object, &comp)? {
-                    Some((set, v)) => {
-                        self.parts.closure_fallbacks += 1;
-                        out.add(set, v, &mut self.parts);
-                    }
-                    None => self.parts.parts_dropped += 1,
+                // Self-intersecting or otherwise uncuttable: its winding-number solid,
+                // else (flat: a zero-volume pillow) a plate.
+                if let Some((set, v)) = self.closure(object, &comp)? {
+                    self.parts.closure_fallbacks += 1;
+                    out.add(set, v, &mut self.parts);
+                    continue;
                 }
+                self.plate(object, &comp, ShellSide::Centered, &mut out)?;
                 continue;
             }
             // Open: solid or sheet?
             if self.encloses_volume(&comp) {
+                // A hole after all: filled whatever its size or look, when that closes it.
+                let t = Instant::now();
+                let opts = self
+                    .options
+                    .repair_options
+                    .clone()
+                    .with_fill_holes(true)
+                    .with_fill_sheets(true)
+                    .with_max_hole_edges(usize::MAX);
+                let refilled = repair_object(object, &comp, &opts);
+                self.timings.repair += ms(t);
+                if let Ok(r) = refilled {
+                    if r.report.boundary_edges_after == 0 {
+                        if let Attempt::Closed(set, v) = self.attempt(object, &r.mesh)? {
+                            self.parts.refilled += 1;
+                            out.add(set, v, &mut self.parts);
+                            continue;
+                        }
+                    }
+                }
                 if let Some((set, v)) = self.closure(object, &comp)? {
                     self.parts.enclosed += 1;
                     out.add(set, v, &mut self.parts);
@@ -686,6 +713,7 @@ impl Run<'_> {
         let Some(surface) = closed else {
             return Ok(None);
         };
+
         match self.attempt(object, &surface)? {
             Attempt::Closed(set, v) => Ok(Some((set, v))),
             Attempt::Open => Ok(None),
@@ -744,12 +772,17 @@ fn auto_thickness(mesh: &Mesh) -> f64 {
     (0.05 * sum / count as f64).max(1e-6 * size)
 }
 
-/// A fragment fit to hand out: closed and consistently oriented by position, no pair
-/// of reversed triangles, positive finite volume.
+/// A fragment fit to hand out: positive finite volume; by exact position, every edge
+/// used once each way, every vertex one fan, no repeated corner, no pair of reversed
+/// triangles.
 fn is_sound(f: &Fragment) -> bool {
-    f.mass.volume.is_finite()
-        && f.mass.volume > 0.0
-        && Topology::new(&f.mesh)
+    if !(f.mass.volume.is_finite() && f.mass.volume > 0.0) {
+        return false;
+    }
+    let topo = Topology::new(&f.mesh);
+    let counts = crate::repair::check::check(&topo.triangles, None, topo.welded_positions.len());
+    counts.global.is_closed()
+        && topo
             .closed_analysis()
             .is_some_and(|a| a.reversed_pairs.is_empty())
 }

@@ -12,12 +12,18 @@
 //! the level; the surface is the zero set of the piecewise-linear interpolant, which for
 //! a binary inside/outside labelling is always a closed manifold: every triangle edge lies
 //! on a tetrahedron face and is shared by exactly the two tetrahedra on either side.
-//! Vertices on a grid edge are created once and shared, and never placed exactly on a
-//! grid point, so the output is closed when welded by position as well as by index.
+//! Vertices on a grid edge are created once and shared, and kept a fiftieth of a step
+//! away from grid points, so the output is closed when welded by position as well as by
+//! index.
 
 use super::Mesh;
 use glam::DVec3;
 use std::collections::HashMap;
+
+/// Surface vertices stay this fraction of a grid step away from grid points, so that
+/// vertices on different edges around one grid point are never closer than about a
+/// thirtieth of a step (a cutter welding positions on its own grid would merge them).
+const CLAMP: f64 = 0.02;
 
 /// The grid and the field values of an [`extract`] call, kept for reports.
 #[derive(Clone, Debug, PartialEq)]
@@ -138,7 +144,7 @@ pub fn extract(grid: &Grid, values: &[f64], level: f64) -> Mesh {
                             let t = if va == vb {
                                 0.5
                             } else {
-                                ((level - va) / (vb - va)).clamp(1e-6, 1.0 - 1e-6)
+                                ((level - va) / (vb - va)).clamp(CLAMP, 1.0 - CLAMP)
                             };
                             let t = if t.is_finite() { t } else { 0.5 };
                             let (xa, xb) =

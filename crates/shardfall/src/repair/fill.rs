@@ -23,7 +23,7 @@ use crate::clip::triangulate::triangulate;
 use crate::mesh::plane_axes;
 
 /// Largest loop (in edges) triangulated by the O(n³) minimal-area programme.
-pub(crate) const DP_MAX_EDGES: usize = 160;
+pub(crate) const DP_MAX_EDGES: usize = 400;
 
 /// Loops whose points all lie within this fraction of the loop's radius from the
 /// best-fit plane count as planar.
@@ -44,7 +44,14 @@ pub(crate) struct Patch {
     pub surface_of: u32,
     /// The ear-clipping fallback was used.
     pub fallback: bool,
+    /// The patch is a fan around a new vertex at this point (every triangulation on
+    /// the loop's own vertices needed a diagonal that already is a mesh edge); its
+    /// triangles name it [`CENTRE`].
+    pub centre: Option<DVec3>,
 }
+
+/// Stands for the new centre vertex in [`Patch::triangles`].
+pub(crate) const CENTRE: u32 = u32::MAX;
 
 /// Why a loop was not filled.
 pub(crate) enum Open {
@@ -65,7 +72,12 @@ fn area_vector(p: &[DVec3]) -> DVec3 {
 }
 
 /// Fills `hole` (boundary half-edges in loop order) of `surf`.
-pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result<Patch, Open> {
+pub(crate) fn fill(
+    hole: &[(u32, u32)],
+    surf: &Surface,
+    pos: &[DVec3],
+    fill_sheets: bool,
+) -> Result<Patch, Open> {
     // The patch polygon runs against the boundary: reversed loop.
     let poly: Vec<u32> = hole.iter().rev().map(|h| h.0).collect();
     let pts: Vec<DVec3> = poly
@@ -79,6 +91,7 @@ pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result
         component: surf.component[first_t as usize],
         surface_of: first_t,
         fallback: false,
+        centre: None,
     };
     let normal = area_vector(&pts);
     // Surrounding orientation: area vectors of the triangles on the loop, compared with
@@ -91,7 +104,7 @@ pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result
         (sum + n, w + n.length())
     });
     let ln = normal.length();
-    if ln > 0.0 && weight > 0.0 && normal.dot(around) < SHEET_COSINE * ln * weight {
+    if !fill_sheets && ln > 0.0 && weight > 0.0 && normal.dot(around) < SHEET_COSINE * ln * weight {
         return Err(Open::Sheet);
     }
     if n == 3 {
@@ -135,6 +148,14 @@ pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result
     if local.is_empty() && n <= DP_MAX_EDGES {
         if let Some(t) = min_area(&pts, &exists) {
             local = t;
+        } else if let Some(p) = centre_fan(&pts, &poly) {
+            // Every triangulation on the loop's vertices reuses a mesh edge (a loop
+            // whose opposite corners are already joined elsewhere): a new vertex.
+            return Ok(Patch {
+                triangles: p.1,
+                centre: Some(p.0),
+                ..patch
+            });
         }
     }
     if local.is_empty() {
@@ -159,6 +180,23 @@ pub(crate) fn fill(hole: &[(u32, u32)], surf: &Surface, pos: &[DVec3]) -> Result
     }
     patch.triangles = local.iter().map(|t| t.map(|i| poly[i as usize])).collect();
     Ok(patch)
+}
+
+/// A fan from the loop's centroid to each of its edges, in loop order; `None` when a
+/// fan triangle would have no area.
+fn centre_fan(pts: &[DVec3], poly: &[u32]) -> Option<(DVec3, Vec<[u32; 3]>)> {
+    let n = pts.len();
+    let centre = pts.iter().sum::<DVec3>() / n as f64;
+    let mut tris = Vec::with_capacity(n);
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let area = (pts[j] - pts[i]).cross(centre - pts[i]);
+        if area == DVec3::ZERO || !area.is_finite() {
+            return None;
+        }
+        tris.push([poly[i], poly[j], CENTRE]);
+    }
+    Some((centre, tris))
 }
 
 /// True when no diagonal of the triangulation of the `n`-gon is already a mesh edge.

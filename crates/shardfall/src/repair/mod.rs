@@ -50,12 +50,13 @@
 //!
 //! Linear time apart from sorting small groups and the bounded hole triangulation.
 
-mod check;
+pub(crate) mod check;
 mod fill;
+mod pinch;
 mod surface;
 mod weld;
 
-use glam::DVec3;
+use glam::{DVec3, Vec2, Vec3};
 use serde::Serialize;
 
 use crate::mesh::{Mesh, MeshError, SurfaceId, Topology};
@@ -76,6 +77,11 @@ pub struct RepairOptions {
     /// every hole. Larger holes are left open (reported as `too_large`): on a scan
     /// they are usually the open base, on a terrain tile its outer border.
     pub max_hole_edges: usize,
+    /// Also fill loops that look like the border of a sheet (the patch would face
+    /// against the surface around it). Default false. Fracture turns it on for an open
+    /// part whose winding number says it encloses a volume, where such a loop is a
+    /// hole after all.
+    pub fill_sheets: bool,
 }
 
 impl Default for RepairOptions {
@@ -84,6 +90,7 @@ impl Default for RepairOptions {
             weld_tolerance: 1e-6,
             fill_holes: true,
             max_hole_edges: 1000,
+            fill_sheets: false,
         }
     }
 }
@@ -100,6 +107,13 @@ impl RepairOptions {
     #[must_use]
     pub fn with_fill_holes(mut self, fill_holes: bool) -> Self {
         self.fill_holes = fill_holes;
+        self
+    }
+
+    /// With loops that bound sheets filled too (see [`RepairOptions::fill_sheets`]).
+    #[must_use]
+    pub fn with_fill_sheets(mut self, fill_sheets: bool) -> Self {
+        self.fill_sheets = fill_sheets;
         self
     }
 
@@ -244,6 +258,14 @@ pub struct RepairReport {
     /// The whole output is a closed, consistently oriented 2-manifold (by position:
     /// every edge used once in each direction, every vertex one fan), as fracture needs.
     pub closed_after: bool,
+    /// Passes run: a second (and third) pass fills the holes that dropping conflicting
+    /// triangles opened. `conflicts_dropped` is then the last pass's count, the other
+    /// counts are summed over passes.
+    pub passes: usize,
+    /// Vertex copies made where the surface touched itself at a point (several fans
+    /// at one position): each extra fan's copy is moved a little into its fan (twice
+    /// the weld distance, at least 1e-6 of the size) so the output is manifold.
+    pub pinches_separated: usize,
 }
 
 impl std::fmt::Display for RepairReport {
@@ -307,12 +329,14 @@ impl std::fmt::Display for RepairReport {
         )?;
         writeln!(
             f,
-            "  boundary edges {} → {}; non-manifold edges after {}; {} of {} components closed",
+            "  boundary edges {} → {}; non-manifold edges after {}; {} pinch points separated; {} of {} components closed; {} pass(es)",
             self.boundary_edges_before,
             self.boundary_edges_after,
             self.non_manifold_edges_after,
+            self.pinches_separated,
             self.components_closed,
-            self.components
+            self.components,
+            self.passes
         )
     }
 }
@@ -386,6 +410,52 @@ pub fn repair_object(
     mesh: &Mesh,
     opts: &RepairOptions,
 ) -> Result<Repaired, RepairError> {
+    let mut r = repair_pass(name, mesh, opts)?;
+    // Triangles dropped as conflicts open new, small holes: another pass fills them
+    // (at most two more, each kept only when it leaves fewer boundary edges).
+    while r.report.passes < 3
+        && opts.fill_holes
+        && !r.report.closed_after
+        && r.report.conflicts_dropped > 0
+        && r.report.boundary_edges_after > 0
+    {
+        let Ok(next) = repair_pass(name, &r.mesh, opts) else {
+            break;
+        };
+        if next.report.boundary_edges_after >= r.report.boundary_edges_after {
+            break;
+        }
+        let (a, b) = (&mut r.report, &next.report);
+        a.passes += 1;
+        a.triangles_out = b.triangles_out;
+        a.vertices_out = b.vertices_out;
+        a.vertices_welded += b.vertices_welded;
+        a.degenerate_dropped += b.degenerate_dropped;
+        a.duplicates_dropped += b.duplicates_dropped;
+        a.opposite_pairs_dropped += b.opposite_pairs_dropped;
+        a.vertices_split += b.vertices_split;
+        a.triangles_flipped += b.triangles_flipped;
+        a.components_flipped += b.components_flipped;
+        a.non_orientable_edges += b.non_orientable_edges;
+        a.holes_found += b.holes_found;
+        a.holes_filled += b.holes_filled;
+        a.fill_triangles += b.fill_triangles;
+        a.fallback_fills += b.fallback_fills;
+        a.holes_left_open = b.holes_left_open;
+        a.conflicts_dropped = b.conflicts_dropped;
+        a.boundary_edges_after = b.boundary_edges_after;
+        a.non_manifold_edges_after = b.non_manifold_edges_after;
+        a.components = b.components;
+        a.components_closed = b.components_closed;
+        a.closed_after = b.closed_after;
+        r.mesh = next.mesh;
+        r.triangle_components = next.triangle_components;
+    }
+    Ok(r)
+}
+
+/// One pass of [`repair_object`].
+fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired, RepairError> {
     let object = name.to_string();
     match mesh.validate() {
         Ok(_) => {}
@@ -402,6 +472,7 @@ pub fn repair_object(
         object,
         triangles_in: mesh.triangle_count(),
         vertices_in: mesh.positions.len(),
+        passes: 1,
         ..Default::default()
     };
 
@@ -524,7 +595,7 @@ pub fn repair_object(
             report.holes_left_open.too_large += 1;
             continue;
         }
-        match fill::fill(hole, &surf, wpos) {
+        match fill::fill(hole, &surf, wpos, opts.fill_sheets) {
             Ok(p) => {
                 report.holes_filled += 1;
                 report.fill_triangles += p.triangles.len();
@@ -535,6 +606,46 @@ pub fn repair_object(
             Err(fill::Open::Degenerate) => report.holes_left_open.degenerate += 1,
         }
     }
+
+    // New vertices: the centres of fan patches, after the welded positions (welded
+    // ids) and after the input's vertices (output indices), with the mean normal and
+    // UV of their loop's corners.
+    let base_w = wpos.len() as u32;
+    let base_idx = mesh.positions.len() as u32;
+    let mut centres: Vec<(DVec3, Option<Vec3>, Option<Vec2>)> = Vec::new();
+    let mut centre_of: Vec<u32> = vec![u32::MAX; patches.len()];
+    for (pi, p) in patches.iter().enumerate() {
+        let Some(c) = p.centre else { continue };
+        let corners: Vec<u32> = p
+            .triangles
+            .iter()
+            .map(|t| {
+                let (tt, k) = surf.corner_of_split(t[0]);
+                mesh.indices[kept[tt as usize] as usize][k as usize]
+            })
+            .collect();
+        let normal = mesh.normals.as_ref().map(|n| {
+            let s: Vec3 = corners.iter().map(|&i| n[i as usize]).sum();
+            s.normalize_or_zero()
+        });
+        let uv = mesh
+            .uvs
+            .as_ref()
+            .map(|u| corners.iter().map(|&i| u[i as usize]).sum::<Vec2>() / corners.len() as f32);
+        centre_of[pi] = centres.len() as u32;
+        centres.push((c, normal, uv));
+    }
+    let wpos_all: Vec<DVec3>;
+    let wpos: &[DVec3] = if centres.is_empty() {
+        wpos
+    } else {
+        wpos_all = wpos
+            .iter()
+            .copied()
+            .chain(centres.iter().map(|c| c.0))
+            .collect();
+        &wpos_all
+    };
 
     // 7. Candidates: kept triangles as oriented by the walk, then the patches.
     let total = tris.len() + report.fill_triangles;
@@ -553,11 +664,20 @@ pub fn repair_object(
         cand_surface.push(mesh.surfaces[t as usize]);
         cand_comp.push(surf.component[k]);
     }
-    for p in &patches {
+    for (pi, p) in patches.iter().enumerate() {
         let surface = mesh.surfaces[kept[p.surface_of as usize] as usize];
         for tri in &p.triangles {
-            cand_w.push(tri.map(|s| surf.split_w[s as usize]));
+            cand_w.push(tri.map(|s| {
+                if s == fill::CENTRE {
+                    base_w + centre_of[pi]
+                } else {
+                    surf.split_w[s as usize]
+                }
+            }));
             cand_idx.push(tri.map(|s| {
+                if s == fill::CENTRE {
+                    return base_idx + centre_of[pi];
+                }
                 let (t, k) = surf.corner_of_split(s);
                 mesh.indices[kept[t as usize] as usize][k as usize]
             }));
@@ -669,11 +789,22 @@ pub fn repair_object(
                 wpos[wid[i] as usize]
             }
         })
+        .chain(centres.iter().map(|c| c.0))
         .collect();
+    let mut normals = mesh.normals.clone();
+    let mut uvs = mesh.uvs.clone();
+    for c in &centres {
+        if let (Some(n), Some(cn)) = (normals.as_mut(), c.1) {
+            n.push(cn);
+        }
+        if let (Some(u), Some(cu)) = (uvs.as_mut(), c.2) {
+            u.push(cu);
+        }
+    }
     let mut out = Mesh {
         positions,
-        normals: mesh.normals.clone(),
-        uvs: mesh.uvs.clone(),
+        normals,
+        uvs,
         indices: Vec::with_capacity(total),
         surfaces: Vec::with_capacity(total),
         materials: mesh.materials.clone(),
@@ -697,14 +828,24 @@ pub fn repair_object(
     }
     out.compact();
 
-    let whole = check::check(&out_w, None, wpos.len());
+    let mut whole = check::check(&out_w, None, wpos.len());
+    let mut nw = wpos.len();
+    if whole.global.fans > 0 {
+        let diag = mesh.bounds().map_or(0.0, |(lo, hi)| (hi - lo).length());
+        let distance = (2.0 * report.weld_distance).max(1e-6 * diag);
+        let made = pinch::separate(&mut out, &mut out_w, nw, distance);
+        report.pinches_separated = made;
+        nw += made;
+        whole = check::check(&out_w, None, nw);
+    }
+    let wpos_len = nw;
     // A closed whole has closed components; otherwise they are checked one by one.
     let closed_components = if whole.global.is_closed() {
         ncomp
     } else if ncomp == 1 {
         0
     } else {
-        check::check(&out_w, Some((&comps, ncomp)), wpos.len()).closed_components
+        check::check(&out_w, Some((&comps, ncomp)), wpos_len).closed_components
     };
     report.boundary_edges_after = whole.global.boundary;
     report.non_manifold_edges_after = whole.global.non_manifold;

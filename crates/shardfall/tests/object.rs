@@ -1,0 +1,498 @@
+//! Objects as they come ([`fracture_object`]): whatever the input, every fragment is a
+//! closed, outward 2-manifold (checked by the testkit's own welding and edge counting),
+//! the fragments add up to the solid that was fractured, closed input gives exactly the
+//! core fracture, and open input the volume its winding number defines.
+//!
+//! Index: closed input (same bytes); open and broken shapes built here (holes, sheets,
+//! self-intersecting and nested parts, shell mode); errors; property test (random
+//! deletions); the real files of `../shared/data` (every file of `problem/`, `city/` and
+//! `trees/`, each node its own object; skipped when absent); winding-number volume of
+//! the open real files.
+
+use glam::DVec3;
+use proptest::prelude::*;
+use shardfall::clip::{FractureOptions, Fracturer};
+use shardfall::fragment::FragmentSet;
+use shardfall::mesh::{io, primitives, Mesh};
+use shardfall::object::{fracture_object, Mode, ObjectError, ObjectOptions, ObjectReport, Path};
+use shardfall::pattern::{Pattern, SitePacking};
+use shardfall::placement::Placement;
+use shardfall::winding::{solid_volume_by_sampling, WindingNumber};
+use shardfall_testkit::{check_closed_manifold, check_oriented_outward, data_dir, fixtures};
+
+fn concrete() -> Pattern {
+    Pattern::concrete(32, 7, SitePacking::Uniform).unwrap()
+}
+
+fn placement_at_centre(mesh: &Mesh) -> Placement {
+    let (lo, hi) = mesh.bounds().unwrap();
+    Placement::random(7, (lo + hi) * 0.5, 0.3 * (hi - lo).length())
+}
+
+/// Every fragment closed, outward, finite; the volumes add up to the solid fractured.
+fn check_set(label: &str, set: &FragmentSet, report: &ObjectReport) {
+    for f in &set.fragments {
+        check_closed_manifold(&f.mesh).unwrap_or_else(|e| panic!("{label} cell {}: {e}", f.cell));
+        check_oriented_outward(&f.mesh).unwrap_or_else(|e| panic!("{label} cell {}: {e}", f.cell));
+        assert!(
+            f.mesh.positions.iter().all(|p| p.is_finite()),
+            "{label}: NaN position"
+        );
+        assert!(f.mass.volume > 0.0 && f.mass.volume.is_finite(), "{label}");
+    }
+    for b in &set.bonds {
+        assert!(
+            b.a < b.b && (b.b as usize) < set.fragments.len(),
+            "{label}: bond"
+        );
+    }
+    let total = set.total_volume();
+    assert!(
+        (total - report.solid_volume).abs() <= 1e-6 * report.solid_volume.abs().max(1e-300),
+        "{label}: fragments {total} vs solid {}",
+        report.solid_volume
+    );
+    assert_eq!(total, report.fragment_volume, "{label}");
+}
+
+fn run(mesh: &Mesh, options: &ObjectOptions) -> Result<(FragmentSet, ObjectReport), ObjectError> {
+    let mut fracturer = Fracturer::new();
+    let r = fracture_object(
+        &mut fracturer,
+        "test",
+        mesh,
+        &concrete(),
+        &placement_at_centre(mesh),
+        options,
+    )?;
+    check_set("test", &r.set, &r.report);
+    Ok((r.set, r.report))
+}
+
+#[test]
+fn closed_input_gives_the_core_fracture_bit_for_bit() {
+    let meshes = [
+        fixtures::unit_cube(),
+        fixtures::l_shape(),
+        fixtures::icosphere(3),
+        fixtures::torus(0.3, 1.0, 24, 12),
+        fixtures::two_cubes(),
+    ];
+    for (i, mesh) in meshes.iter().enumerate() {
+        let pattern = concrete();
+        let placement = placement_at_centre(mesh);
+        let core = Fracturer::new()
+            .fracture(mesh, &pattern, &placement, &FractureOptions::default())
+            .unwrap();
+        let obj = fracture_object(
+            &mut Fracturer::new(),
+            "closed",
+            mesh,
+            &pattern,
+            &placement,
+            &ObjectOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(obj.report.path, Path::Direct, "mesh {i}");
+        assert!(obj.report.repair.is_none(), "mesh {i}: repair ran");
+        assert_eq!(obj.set.fragments.len(), core.fragments.len(), "mesh {i}");
+        for (a, b) in obj.set.fragments.iter().zip(&core.fragments) {
+            assert_eq!(a.mesh, b.mesh, "mesh {i}: fragment differs");
+            assert_eq!(a.cell, b.cell);
+            assert_eq!(a.mass.volume.to_bits(), b.mass.volume.to_bits());
+        }
+        assert_eq!(obj.set.bonds.len(), core.bonds.len());
+    }
+}
+
+/// A box with its bottom face removed: repair fills it and the whole box fractures.
+#[test]
+fn box_without_floor_is_filled_and_fractured_whole() {
+    let mut b = primitives::box_at(DVec3::ZERO, DVec3::new(4.0, 3.0, 5.0));
+    // Drop the two triangles facing -Y (the floor, glTF Y up).
+    let keep: Vec<usize> = (0..b.triangle_count())
+        .filter(|&t| {
+            let [p, q, r] = b.triangle(t);
+            (q - p).cross(r - p).y >= 0.0 || p.y != q.y || q.y != r.y
+        })
+        .collect();
+    b.indices = keep.iter().map(|&t| b.indices[t]).collect();
+    b.surfaces = keep.iter().map(|&t| b.surfaces[t]).collect();
+    let (set, report) = run(&b, &ObjectOptions::default()).unwrap();
+    assert_eq!(report.path, Path::Repaired);
+    assert!(
+        (set.total_volume() - 60.0).abs() < 1e-9,
+        "{}",
+        set.total_volume()
+    );
+    let r = report.repair.unwrap();
+    assert_eq!(r.holes_filled, 1);
+}
+
+/// A single flat card must not vanish: it becomes a plate of the given thickness.
+#[test]
+fn a_card_becomes_a_plate_in_both_modes() {
+    let card = Mesh::new(
+        vec![
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(2.0, 0.0, 1.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ],
+        vec![[0, 2, 1], [0, 3, 2]],
+    );
+    for mode in [Mode::Solid, Mode::Shell] {
+        let options = ObjectOptions::default()
+            .with_mode(mode)
+            .with_thickness(0.05);
+        let (set, report) = run(&card, &options).unwrap();
+        assert!(!set.fragments.is_empty(), "{mode:?}");
+        assert!(
+            (set.total_volume() - 2.0 * 0.05).abs() < 1e-9,
+            "{mode:?}: {}",
+            set.total_volume()
+        );
+        assert_eq!(report.thickness, Some(0.05));
+    }
+}
+
+/// Shell mode on a closed box: a hollow box with walls of the given thickness.
+#[test]
+fn shell_mode_hollows_a_closed_box() {
+    let b = primitives::box_at(DVec3::ZERO, DVec3::splat(10.0));
+    let options = ObjectOptions::default()
+        .with_mode(Mode::Shell)
+        .with_thickness(0.3);
+    let (set, report) = run(&b, &options).unwrap();
+    assert_eq!(report.path, Path::Shell);
+    let expected = 1000.0 - 9.4f64.powi(3);
+    assert!(
+        (set.total_volume() - expected).abs() < 1e-9,
+        "{}",
+        set.total_volume()
+    );
+}
+
+/// Two boxes that cross each other (a self-intersecting object): each fractured on its
+/// own, fragments closed.
+#[test]
+fn intersecting_parts_fracture_part_by_part() {
+    let mut m = primitives::box_at(DVec3::ZERO, DVec3::splat(2.0));
+    m.append(&primitives::box_at(DVec3::splat(1.0), DVec3::splat(3.0)));
+    let (set, report) = run(&m, &ObjectOptions::default()).unwrap();
+    assert!(!set.fragments.is_empty());
+    // Either the cutter took it whole or part by part; the volumes add up either way
+    // (checked in `run`); whole, the overlap counts twice.
+    assert!((set.total_volume() - 16.0).abs() < 1e-9, "{report:?}");
+}
+
+/// A sphere with a hole too large for the repair options (at most 3 edges): the part
+/// encloses volume by its winding number, so its hole is filled after all.
+#[test]
+fn open_sphere_with_large_hole_is_refilled() {
+    let s = fixtures::icosphere(3);
+    let (_, hi) = s.bounds().unwrap();
+    // Cut a cap off the top.
+    let keep: Vec<usize> = (0..s.triangle_count())
+        .filter(|&t| s.triangle(t).iter().all(|p| p.y < 0.8 * hi.y))
+        .collect();
+    let mut open = s.clone();
+    open.indices = keep.iter().map(|&t| s.indices[t]).collect();
+    open.surfaces = keep.iter().map(|&t| s.surfaces[t]).collect();
+    let options = ObjectOptions::default()
+        .with_repair_options(shardfall::repair::RepairOptions::default().with_max_hole_edges(3));
+    let (set, report) = run(&open, &options).unwrap();
+    assert_eq!(report.path, Path::Parts);
+    assert_eq!(report.parts.refilled, 1, "{:?}", report.parts);
+    let wn = WindingNumber::new(&open).unwrap();
+    let (lo, hi) = open.bounds().unwrap();
+    let (v, err) = solid_volume_by_sampling(&wn, (lo, hi), 400_000, 1);
+    let total = set.total_volume();
+    // The patch spans the hole's loop; the winding number's ½ level sags below it into
+    // the sphere (points near a large hole see less of the surface), so on a hole this
+    // large (a tenth of the height) the filled solid is about 0.6 % larger. Real scans'
+    // holes are small: `open_real_meshes_keep_the_winding_number_volume` holds them to
+    // 1e-3.
+    assert!(
+        total > v && (total - v) < 1e-2 * v + 3.0 * err,
+        "{total} vs {v} ± {err}"
+    );
+}
+
+/// A closed box folded through itself (a top corner pulled below the floor): the cutter
+/// cannot cap it consistently, so it is replaced by its winding-number solid.
+#[test]
+fn self_intersecting_closed_part_is_closed_by_its_winding_number() {
+    let mut b = primitives::box_at(DVec3::ZERO, DVec3::splat(2.0));
+    for p in &mut b.positions {
+        if *p == DVec3::splat(2.0) {
+            *p = DVec3::new(2.0, -1.5, 2.0);
+        }
+    }
+    let (set, report) = run(&b, &ObjectOptions::default()).unwrap();
+    assert_eq!(report.path, Path::Parts);
+    assert_eq!(report.parts.closure_fallbacks, 1, "{:?}", report.parts);
+    assert!(!set.fragments.is_empty());
+}
+
+#[test]
+fn errors_name_the_object() {
+    let mut fracturer = Fracturer::new();
+    let pattern = concrete();
+    let placement = Placement::random(1, DVec3::ZERO, 1.0);
+    let empty = Mesh::new(Vec::new(), Vec::new());
+    let e = fracture_object(
+        &mut fracturer,
+        "empty one",
+        &empty,
+        &pattern,
+        &placement,
+        &ObjectOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, ObjectError::Mesh { .. }), "{e}");
+    assert!(e.to_string().contains("empty one"));
+    // Every triangle degenerate: nothing left after repair.
+    let flat = Mesh::new(vec![DVec3::ZERO, DVec3::X, DVec3::X * 2.0], vec![[0, 1, 2]]);
+    let e = fracture_object(
+        &mut fracturer,
+        "sliver",
+        &flat,
+        &pattern,
+        &placement,
+        &ObjectOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("sliver"), "{e}");
+    // Open input with repair off in solid mode.
+    let card = Mesh::new(vec![DVec3::ZERO, DVec3::X, DVec3::Y], vec![[0, 1, 2]]);
+    let e = fracture_object(
+        &mut fracturer,
+        "card",
+        &card,
+        &pattern,
+        &placement,
+        &ObjectOptions::default().with_repair(false),
+    )
+    .unwrap_err();
+    assert!(matches!(e, ObjectError::NotClosed { .. }), "{e}");
+    // Bad thickness and resolution.
+    for options in [
+        ObjectOptions::default().with_thickness(-1.0),
+        ObjectOptions::default().with_thickness(f64::NAN),
+        ObjectOptions::default().with_closure_resolution(0),
+    ] {
+        let e = fracture_object(
+            &mut fracturer,
+            "card",
+            &card,
+            &pattern,
+            &placement,
+            &options,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ObjectError::InvalidThickness { .. } | ObjectError::InvalidOption { .. }
+            ),
+            "{e}"
+        );
+    }
+    // NaN position.
+    let nan = Mesh::new(
+        vec![DVec3::ZERO, DVec3::X, DVec3::splat(f64::NAN)],
+        vec![[0, 1, 2]],
+    );
+    let e = fracture_object(
+        &mut fracturer,
+        "nan",
+        &nan,
+        &pattern,
+        &placement,
+        &ObjectOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, ObjectError::Mesh { .. }), "{e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// A sphere with random triangles deleted and flipped: always closed fragments that
+    /// add up to the solid fractured.
+    #[test]
+    fn prop_broken_spheres_give_closed_fragments(
+        delete in proptest::collection::vec(0usize..320, 0..40),
+        flip in proptest::collection::vec(0usize..320, 0..40),
+        mode in prop_oneof![Just(Mode::Solid), Just(Mode::Shell)],
+    ) {
+        let mut s = fixtures::icosphere(2);
+        for &t in &flip {
+            let t = t % s.triangle_count();
+            s.indices[t].swap(1, 2);
+        }
+        let mut dead = vec![false; s.triangle_count()];
+        let n = dead.len();
+        for &t in &delete {
+            dead[t % n] = true;
+        }
+        let keep: Vec<usize> = (0..dead.len()).filter(|&t| !dead[t]).collect();
+        let indices = keep.iter().map(|&t| s.indices[t]).collect();
+        let surfaces = keep.iter().map(|&t| s.surfaces[t]).collect();
+        s.indices = indices;
+        s.surfaces = surfaces;
+        let options = ObjectOptions::default().with_mode(mode).with_thickness(0.02);
+        run(&s, &options).unwrap();
+    }
+}
+
+/// Every mesh file of the shared data's problem, city and tree folders.
+fn real_files() -> Vec<std::path::PathBuf> {
+    let Some(dir) = data_dir() else {
+        eprintln!("skipping: shared data not found (set SHARDFALL_DATA)");
+        return Vec::new();
+    };
+    let mut files = Vec::new();
+    for sub in ["problem", "city", "trees"] {
+        let Ok(entries) = std::fs::read_dir(dir.join(sub)) else {
+            eprintln!("skipping {sub}/: not found");
+            continue;
+        };
+        let mut f: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+        f.sort();
+        files.extend(f);
+    }
+    files
+}
+
+#[test]
+fn real_data_every_node_fractures_into_closed_fragments() {
+    let concrete = concrete();
+    let wood = Pattern::wood(32, 7).unwrap();
+    let mut fracturer = Fracturer::new();
+    let mut paths = std::collections::BTreeMap::<String, usize>::new();
+    for path in real_files() {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let nodes = match io::load(&path) {
+            Ok(n) => n,
+            Err(e) if io::Format::from_path(&path).is_none() => {
+                eprintln!("{name}: not a mesh file ({e}), skipped");
+                continue;
+            }
+            Err(e) => panic!("{name}: {e}"),
+        };
+        let tree = path.parent().is_some_and(|p| p.ends_with("trees"));
+        let (mut fragments, mut objects, mut errors) = (0usize, 0usize, 0usize);
+        for node in &nodes {
+            let label = format!("{name}/{}", node.name);
+            let Some((lo, hi)) = node.mesh.bounds() else {
+                continue;
+            };
+            let centre = (lo + hi) * 0.5;
+            let radius = 0.3 * (hi - lo).length();
+            let (pattern, placement) = if tree {
+                (&wood, Placement::with_grain(7, centre, radius, DVec3::Y))
+            } else {
+                (&concrete, Placement::random(7, centre, radius))
+            };
+            let options = ObjectOptions::default();
+            match fracture_object(
+                &mut fracturer,
+                &label,
+                &node.mesh,
+                pattern,
+                &placement,
+                &options,
+            ) {
+                Ok(r) => {
+                    check_set(&label, &r.set, &r.report);
+                    *paths.entry(format!("{:?}", r.report.path)).or_default() += 1;
+                    fragments += r.set.fragments.len();
+                    objects += 1;
+                    let p = r.report.parts;
+                    if p.parts_dropped + p.open_fragments_dropped > 0 {
+                        eprintln!("{label}: gave up on parts {p:?}");
+                    }
+                }
+                // Nothing usable: every triangle degenerate or duplicate.
+                Err(ObjectError::Repair { source, .. }) => {
+                    eprintln!("{label}: typed error: {source}");
+                    errors += 1;
+                }
+                Err(e) => panic!("{label}: {e}"),
+            }
+        }
+        eprintln!("{name}: {objects} objects → {fragments} fragments, {errors} unusable nodes");
+    }
+    eprintln!("paths: {paths:?}");
+}
+
+/// The open real files that enclose a volume: the fragments add up to the solid their
+/// winding number defines (sampled on a jittered grid; 1e-3 relative plus three
+/// standard errors of the estimate).
+#[test]
+fn open_real_meshes_keep_the_winding_number_volume() {
+    let Some(dir) = data_dir() else {
+        eprintln!("skipping: shared data not found (set SHARDFALL_DATA)");
+        return;
+    };
+    let files = [
+        "problem/stanford_bunny_scan_holes_69k.obj",
+        "problem/teapot_open.stl",
+        "problem/lionstatue_open_badwinding.obj",
+        "problem/bunny_trimesh_defects.ply",
+        "problem/capsule_degenerate.obj",
+    ];
+    let mut fracturer = Fracturer::new();
+    for file in files {
+        let path = dir.join(file);
+        if !path.exists() {
+            eprintln!("skipping {file}: not found");
+            continue;
+        }
+        let mesh = io::load_merged(&path).unwrap();
+        let r = fracture_object(
+            &mut fracturer,
+            file,
+            &mesh,
+            &concrete(),
+            &placement_at_centre(&mesh),
+            &ObjectOptions::default(),
+        )
+        .unwrap();
+        check_set(file, &r.set, &r.report);
+        // Each connected part's own winding-number solid, summed: parts are solids of
+        // their own, so where closed parts cross each other (the teapot's spout and
+        // handle enter its body) the overlap counts once per part, as in the core
+        // fracture of closed input. (Against the winding number of the whole, the union,
+        // the teapot has 5.3e-3 more.)
+        let parts = shardfall::repair::repair_object(file, &mesh, &Default::default())
+            .unwrap()
+            .component_meshes();
+        let (mut v, mut var) = (0.0, 0.0);
+        for part in &parts {
+            let wn = WindingNumber::new(part).unwrap();
+            let (lo, hi) = part.bounds().unwrap();
+            let pad = (hi - lo) * 0.01;
+            let (pv, pe) = solid_volume_by_sampling(&wn, (lo - pad, hi + pad), 1_000_000, 11);
+            v += pv;
+            var += pe * pe;
+        }
+        let err = var.sqrt();
+        let total = r.set.total_volume();
+        let rel = (total - v).abs() / v;
+        eprintln!(
+            "{file}: path {:?}, fragments {total:.6e}, winding solid {v:.6e} ± {err:.1e}, \
+             relative difference {rel:.2e}; parts {:?}; holes {} filled, {:?} open",
+            r.report.path,
+            r.report.parts,
+            r.report.repair.as_ref().map_or(0, |x| x.holes_filled),
+            r.report.repair.as_ref().map(|x| x.holes_left_open),
+        );
+        assert!(
+            (total - v).abs() <= 1e-3 * v + 3.0 * err,
+            "{file}: fragments {total} vs winding-number solid {v} ± {err}"
+        );
+    }
+}
