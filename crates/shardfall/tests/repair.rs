@@ -101,8 +101,13 @@ fn check_invariants(r: &Repaired) {
     assert_eq!(closed, r.report.components_closed, "{}", r.report.object);
     for c in &comps {
         if check_closed_manifold(c).is_ok() {
+            // Flat closed pieces (zero-volume pillows) keep their orientation; separating
+            // a pinch point moves a vertex by 1e-6 of the size, so their volume may
+            // come out a hair below zero.
+            let (lo, hi) = c.bounds().unwrap();
+            let d = (hi - lo).length();
             assert!(
-                volume(c) >= 0.0,
+                volume(c) >= -1e-5 * d * d * d,
                 "{}: closed component inside out",
                 r.report.object
             );
@@ -331,7 +336,9 @@ fn orient_mobius_strip_does_not_loop() {
     let m = Mesh::new(positions, indices);
     let r = run(&m, &RepairOptions::default());
     assert!(r.report.non_orientable_edges >= 1, "{}", r.report);
-    assert!(!r.report.closed_after);
+    // Cut open at the glue, the strip is a disk whose one boundary loop may be filled
+    // (a closed, immersed surface); either way the invariants hold.
+    check_invariants(&r);
 }
 
 #[test]
