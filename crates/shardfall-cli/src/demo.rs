@@ -69,6 +69,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         nodes.extend(fragment_nodes(
             &outcome.set,
             &format!("{name}/"),
+            Some(name),
             |centroid| (centroid - BLAST).normalize_or_zero() * EXPLODE,
         ));
         let timings = Timings {

@@ -1,4 +1,5 @@
-//! `shardfall fracture`: one mesh, one placed pattern, fragments out as glb.
+//! `shardfall fracture`: one placed pattern, every mesh node it reaches fractured as its
+//! own object (repaired, solid or shell), fragments and untouched nodes out as glb.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -8,9 +9,10 @@ use clap::Args;
 use glam::DVec3;
 use serde_json::{json, Value};
 use shardfall::clip::{FractureOptions, Fracturer};
-use shardfall::fragment::FragmentSet;
-use shardfall::mesh::io::{self, OutputNode};
+use shardfall::fragment::{Bond, FragmentSet};
+use shardfall::mesh::io::{self, LoadedNode, OutputNode};
 use shardfall::mesh::Mesh;
+use shardfall::object::{fracture_object, Mode, ObjectOptions, ObjectTimings};
 use shardfall::pattern::{Material, Pattern};
 use shardfall::placement::Placement;
 
@@ -21,7 +23,8 @@ use crate::report::{self, Timings};
 /// Arguments of `shardfall fracture`.
 #[derive(Args, Debug)]
 pub struct FractureArgs {
-    /// The mesh to fracture (.glb, .gltf, .obj, .ply, .stl); all its nodes form one object.
+    /// The mesh file (.glb, .gltf, .obj, .ply, .stl). Each mesh node whose bounds meet
+    /// the blast sphere is fractured as its own object; the others are written unchanged.
     input: PathBuf,
     /// A pattern file written by `shardfall pattern`.
     #[arg(long, conflicts_with_all = ["material", "cells"], required_unless_present = "material")]
@@ -44,12 +47,59 @@ pub struct FractureArgs {
     /// Density in kg/m³ for fragment masses.
     #[arg(long, value_parser = args::positive, allow_hyphen_values = true, default_value_t = 1.0)]
     density: f64,
-    /// Where to write the fragments (.glb), one node per fragment.
+    /// How objects are understood: `solid` (filled, the default) or `shell` (walls of
+    /// --thickness). A node's extras `{"shardfall": {"mode": ..., "thickness": ...}}`
+    /// and --node-mode override it per object.
+    #[arg(long, value_enum, default_value_t = ModeArg::Solid)]
+    mode: ModeArg,
+    /// Per-object mode: NAME=solid|shell for nodes whose name starts with NAME
+    /// (repeatable; the longest matching NAME wins), e.g. --node-mode Building/=shell.
+    #[arg(long, value_parser = node_mode)]
+    node_mode: Vec<(String, ModeArg)>,
+    /// Wall thickness in shell mode and plate thickness of sheets (leaf cards, single
+    /// walls), in metres. Default: 5 % of each object's mean edge length.
+    #[arg(long, value_parser = args::positive, allow_hyphen_values = true)]
+    thickness: Option<f64>,
+    /// Do not repair: solid objects must then be closed.
+    #[arg(long)]
+    no_repair: bool,
+    /// Where to write the fragments and the untouched nodes (.glb).
     #[arg(long)]
     out: PathBuf,
-    /// Also write a JSON report (placement, fragments, bonds, volume error, timings).
+    /// Also write a JSON report (placement, objects with their repair, fragments, bonds,
+    /// volume error, timings).
     #[arg(long)]
     report: Option<PathBuf>,
+}
+
+/// Object mode on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Filled.
+    Solid,
+    /// Walls of a thickness.
+    Shell,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Mode {
+        match m {
+            ModeArg::Solid => Mode::Solid,
+            ModeArg::Shell => Mode::Shell,
+        }
+    }
+}
+
+fn node_mode(s: &str) -> Result<(String, ModeArg), String> {
+    let (name, mode) = s
+        .rsplit_once('=')
+        .ok_or_else(|| format!("expected NAME=solid|shell, got '{s}'"))?;
+    let mode = match mode.trim() {
+        "solid" => ModeArg::Solid,
+        "shell" => ModeArg::Shell,
+        other => return Err(format!("mode must be solid or shell, got '{other}'")),
+    };
+    Ok((name.to_string(), mode))
 }
 
 /// The placement the CLI uses for a pattern: random rotation from `seed`; wood follows
@@ -96,10 +146,12 @@ pub fn cut(
     })
 }
 
-/// One glb node per fragment, `fragment_<k>` (with `prefix` before it when not empty).
+/// One glb node per fragment, `<prefix>fragment_<k>`, extras
+/// `{"shardfall": {"cell", "source", "volume"}}` (`source` only when given).
 pub fn fragment_nodes(
     set: &FragmentSet,
     prefix: &str,
+    source: Option<&str>,
     offset: impl Fn(DVec3) -> DVec3,
 ) -> Vec<OutputNode> {
     set.fragments
@@ -108,22 +160,65 @@ pub fn fragment_nodes(
         .map(|(k, f)| OutputNode {
             name: format!("{prefix}fragment_{k}"),
             mesh: f.mesh.clone().translated(offset(f.mass.centroid)),
-            extras: report::fragment_extras(f),
+            extras: report::fragment_extras(f, source),
             attributes: Default::default(),
         })
         .collect()
 }
 
-fn load_mesh(path: &Path) -> anyhow::Result<Mesh> {
-    io::load_merged(path).with_context(|| format!("cannot read the mesh {}", path.display()))
+/// True when the box `(lo, hi)` meets the ball of `radius` around `at`.
+fn box_meets_ball(lo: DVec3, hi: DVec3, at: DVec3, radius: f64) -> bool {
+    let nearest = at.clamp(lo, hi);
+    nearest.distance_squared(at) <= radius * radius
+}
+
+/// The mode and thickness of one node: --node-mode, else its extras, else the default.
+fn object_options(
+    a: &FractureArgs,
+    node: &LoadedNode,
+    density: f64,
+) -> anyhow::Result<ObjectOptions> {
+    let extras = node.extras.as_ref().and_then(|e| e.get("shardfall"));
+    let mut mode: Mode = a.mode.into();
+    let mut thickness = a.thickness;
+    if let Some(x) = extras {
+        match x.get("mode").and_then(Value::as_str) {
+            Some("solid") => mode = Mode::Solid,
+            Some("shell") => mode = Mode::Shell,
+            Some(other) => {
+                return Err(crate::UsageError(format!(
+                "node {}: extras shardfall.mode must be \"solid\" or \"shell\", got \"{other}\"",
+                node.name
+            ))
+                .into())
+            }
+            None => {}
+        }
+        if let Some(t) = x.get("thickness").and_then(Value::as_f64) {
+            thickness = Some(t);
+        }
+    }
+    if let Some((_, m)) = a
+        .node_mode
+        .iter()
+        .filter(|(prefix, _)| node.name.starts_with(prefix.as_str()))
+        .max_by_key(|(prefix, _)| prefix.len())
+    {
+        mode = (*m).into();
+    }
+    let mut options = ObjectOptions::default()
+        .with_mode(mode)
+        .with_repair(!a.no_repair)
+        .with_fracture(FractureOptions::default().with_density(density));
+    options.thickness = thickness;
+    Ok(options)
 }
 
 /// Runs the subcommand.
 pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
-    let mut steps = Steps::new(3);
-    steps.step(format!("loading {}", a.input.display()));
     let start = Instant::now();
-    let mesh = load_mesh(&a.input)?;
+    let nodes = io::load(&a.input)
+        .with_context(|| format!("cannot read the mesh {}", a.input.display()))?;
     let (pattern, pattern_info) = match (&a.pattern, a.material, a.cells) {
         (Some(path), _, _) => {
             let p = Pattern::load(path)
@@ -144,48 +239,133 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
         }
     };
     let load_ms = start.elapsed().as_secs_f64() * 1e3;
-
-    steps.step(format!(
-        "fracturing {} triangles with {} cells",
-        mesh.triangle_count(),
-        pattern.len()
-    ));
     let placement = placement_for(&pattern, a.seed, a.at, a.radius);
-    let options = FractureOptions::default().with_density(a.density);
-    let outcome = cut(&mesh, &pattern, &placement, &options)
+    let hit: Vec<bool> = nodes
+        .iter()
+        .map(|n| {
+            n.mesh
+                .bounds()
+                .is_some_and(|(lo, hi)| box_meets_ball(lo, hi, a.at, a.radius))
+        })
+        .collect();
+    let targets = hit.iter().filter(|h| **h).count();
+    let mut steps = Steps::new(targets + 2);
+    steps.step(format!("building the {}-cell pattern", pattern.len()));
+    let mut fracturer = Fracturer::new();
+    let t = Instant::now();
+    fracturer.prepare(&pattern)?;
+    let prepare_ms = t.elapsed().as_secs_f64() * 1e3;
+
+    let mut out: Vec<OutputNode> = Vec::new();
+    let mut all = FragmentSet::default();
+    let mut objects: Vec<Value> = Vec::new();
+    let mut fragment_sources: Vec<String> = Vec::new();
+    let mut untouched: Vec<String> = Vec::new();
+    let mut totals = ObjectTimings::default();
+    let (mut solid_volume, mut input_triangles) = (0.0, 0usize);
+    let mut done = 0usize;
+    for (node, hit) in nodes.into_iter().zip(hit) {
+        if !hit {
+            untouched.push(node.name.clone());
+            out.push(OutputNode {
+                name: node.name,
+                mesh: node.mesh,
+                extras: node.extras.unwrap_or(Value::Null),
+                attributes: node.attributes,
+            });
+            continue;
+        }
+        done += 1;
+        steps.step(format!(
+            "fracturing {} ({} triangles), object {done} of {targets}",
+            node.name,
+            node.mesh.triangle_count()
+        ));
+        let options = object_options(a, &node, a.density)?;
+        let r = fracture_object(
+            &mut fracturer,
+            &node.name,
+            &node.mesh,
+            &pattern,
+            &placement,
+            &options,
+        )
         .with_context(|| format!("cannot fracture {}", a.input.display()))?;
+        let first = all.fragments.len();
+        out.extend(fragment_nodes(
+            &r.set,
+            &format!("{}/", node.name),
+            Some(&node.name),
+            |_| DVec3::ZERO,
+        ));
+        let base = first as u32;
+        all.bonds.extend(r.set.bonds.iter().map(|b| Bond {
+            a: b.a + base,
+            b: b.b + base,
+            area: b.area,
+        }));
+        fragment_sources.extend(std::iter::repeat_n(
+            node.name.clone(),
+            r.set.fragments.len(),
+        ));
+        all.fragments.extend(r.set.fragments);
+        solid_volume += r.report.solid_volume;
+        input_triangles += node.mesh.triangle_count();
+        let t = &r.report.timings_ms;
+        totals.repair += t.repair;
+        totals.winding += t.winding;
+        totals.shell += t.shell;
+        totals.fracture += t.fracture;
+        totals.check += t.check;
+        totals.total += t.total;
+        objects.push(json!({
+            "name": node.name,
+            "triangles": node.mesh.triangle_count(),
+            "fragments": [first, all.fragments.len()],
+            "report": r.report,
+        }));
+    }
 
     steps.step(format!("writing {}", a.out.display()));
     let start = Instant::now();
-    let nodes = fragment_nodes(&outcome.set, "", |_| DVec3::ZERO);
-    io::write_glb(&a.out, &nodes).with_context(|| format!("cannot write {}", a.out.display()))?;
-    // The report's own write time cannot be in it; `write` covers the glb.
-    let timings = Timings {
-        load: load_ms,
-        fracture: outcome.millis,
-        prepare: outcome.prepare_millis,
-        write: start.elapsed().as_secs_f64() * 1e3,
-    };
+    io::write_glb(&a.out, &out).with_context(|| format!("cannot write {}", a.out.display()))?;
+    let write_ms = start.elapsed().as_secs_f64() * 1e3;
     if let Some(path) = &a.report {
-        let doc = report::fracture(
-            &mesh,
+        let doc = report::fracture_objects(
+            report::ObjectsInput {
+                triangles: input_triangles,
+                solid_volume,
+                objects,
+                untouched,
+                sources: &fragment_sources,
+            },
             pattern_info,
             &placement,
-            &outcome.set,
-            &outcome.stats,
-            timings,
+            &all,
+            Timings {
+                load: load_ms,
+                fracture: totals.total,
+                prepare: prepare_ms,
+                write: write_ms,
+            },
+            &totals,
         );
         write_json(path, &doc)?;
     }
     steps.finish();
 
-    let error = report::volume_error(&outcome.set, mesh.signed_volume());
+    let error = report::volume_error(&all, solid_volume);
     println!(
-        "{}: {} fragments, {} bonds, volume error {error:.2e}, fracture {:.1} ms -> {}",
+        "{}: {targets} objects fractured, {} nodes unchanged, {} fragments, {} bonds, volume error {error:.2e}, {:.1} ms (repair {:.1}, winding {:.1}, shell {:.1}, cut {:.1}) -> {}",
         a.input.display(),
-        outcome.set.fragments.len(),
-        outcome.set.bonds.len(),
-        outcome.millis,
+        out.len() - all.fragments.len(),
+        all.fragments.len(),
+        all.bonds.len(),
+        totals.total,
+        totals.repair,
+        totals.winding,
+        totals.shell,
+        totals.fracture,
         a.out.display()
     );
     Ok(())

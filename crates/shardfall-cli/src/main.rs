@@ -103,6 +103,16 @@ fn exit_code(err: &anyhow::Error) -> u8 {
             || e.is::<shardfall::pattern::PatternError>()
             || e.is::<shardfall::repair::RepairError>()
             || e.is::<shardfall::terrain::CraterError>()
+            || e.downcast_ref::<shardfall::object::ObjectError>()
+                .is_some_and(|o| {
+                    !matches!(
+                        o,
+                        shardfall::object::ObjectError::Fracture {
+                            source: FractureError::Internal(_),
+                            ..
+                        }
+                    )
+                })
             || e.downcast_ref::<FractureError>()
                 .is_some_and(|f| !matches!(f, FractureError::Internal(_)))
     });

@@ -104,7 +104,75 @@ pub fn fracture(
     })
 }
 
-/// The glb extras of a fragment: `{"shardfall": {"cell": i, "volume": v}}`.
-pub fn fragment_extras(f: &Fragment) -> Value {
-    json!({ "shardfall": { "cell": f.cell, "volume": f.mass.volume } })
+/// The glb extras of a fragment: `{"shardfall": {"cell": i, "source": "<node>",
+/// "volume": v}}` (`source` when known).
+pub fn fragment_extras(f: &Fragment, source: Option<&str>) -> Value {
+    match source {
+        Some(s) => json!({ "shardfall": { "cell": f.cell, "source": s, "volume": f.mass.volume } }),
+        None => json!({ "shardfall": { "cell": f.cell, "volume": f.mass.volume } }),
+    }
+}
+
+/// What `fracture` knows about its objects, for [`fracture_objects`].
+pub struct ObjectsInput<'a> {
+    /// Triangles of the fractured nodes.
+    pub triangles: usize,
+    /// Volume of the solids fractured (what the fragments add up to).
+    pub solid_volume: f64,
+    /// Per fractured object: name, triangles, fragment range, the object report.
+    pub objects: Vec<Value>,
+    /// Nodes written unchanged (outside the blast).
+    pub untouched: Vec<String>,
+    /// Source node of every fragment.
+    pub sources: &'a [String],
+}
+
+/// The report of a fracture over the nodes of a file: `input` (triangles and solid
+/// volume of the fractured objects), `objects` (each with its repair and path),
+/// `untouched`, `fragments` (each with its `source`), global `bonds`, `volume_error`
+/// (fragments against the solids fractured), `timings_ms`.
+pub fn fracture_objects(
+    input: ObjectsInput<'_>,
+    pattern: Value,
+    place: &Placement,
+    set: &FragmentSet,
+    timings: Timings,
+    stages: &shardfall::object::ObjectTimings,
+) -> Value {
+    let fragments: Vec<Value> = set
+        .fragments
+        .iter()
+        .zip(input.sources)
+        .map(|(f, s)| {
+            let mut v = fragment(f);
+            v["source"] = json!(s);
+            v
+        })
+        .collect();
+    let error = if input.solid_volume == 0.0 {
+        0.0
+    } else {
+        volume_error(set, input.solid_volume)
+    };
+    json!({
+        "input": { "triangles": input.triangles, "volume": input.solid_volume },
+        "pattern": pattern,
+        "placement": placement(place),
+        "objects": input.objects,
+        "untouched": input.untouched,
+        "fragments": fragments,
+        "bonds": set.bonds.iter().map(|b| json!({ "a": b.a, "b": b.b, "area": b.area })).collect::<Vec<_>>(),
+        "volume_error": error,
+        "timings_ms": {
+            "load": timings.load,
+            "fracture": timings.fracture,
+            "prepare": timings.prepare,
+            "write": timings.write,
+            "repair": stages.repair,
+            "winding": stages.winding,
+            "shell": stages.shell,
+            "cut": stages.fracture,
+            "check": stages.check,
+        },
+    })
 }

@@ -145,7 +145,8 @@ fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius
         "bonds",
         "input",
         "volume_error",
-        "stats",
+        "objects",
+        "untouched",
         "timings_ms",
     ] {
         assert!(doc.get(key).is_some(), "report lacks {key}: {doc}");
@@ -187,9 +188,12 @@ fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius
     let nodes = io::load(Path::new(&glb)).unwrap();
     assert_eq!(nodes.len(), fragments.len());
     for (k, (node, f)) in nodes.iter().zip(fragments).enumerate() {
-        assert_eq!(node.name, format!("fragment_{k}"));
+        // One object here: fragments numbered from 0 under its node name.
+        let source = f["source"].as_str().expect("source");
+        assert_eq!(node.name, format!("{source}/fragment_{k}"));
         let extras = &node.extras.as_ref().expect("extras")["shardfall"];
         assert_eq!(extras["cell"], f["cell"]);
+        assert_eq!(extras["source"], f["source"]);
         assert_eq!(extras["volume"], f["volume"]);
         check_closed_manifold(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
         check_oriented_outward(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
@@ -301,6 +305,18 @@ fn fracture_with_a_pattern_file_and_density() {
     assert!((total_mass - 2400.0).abs() < 1e-6 * 2400.0, "{total_mass}");
 }
 
+/// Removes every `timings_ms` object (the only part of a report that varies by run).
+fn strip_timings(v: &mut Value) {
+    match v {
+        Value::Object(map) => {
+            map.remove("timings_ms");
+            map.values_mut().for_each(strip_timings);
+        }
+        Value::Array(items) => items.iter_mut().for_each(strip_timings),
+        _ => {}
+    }
+}
+
 #[test]
 fn fracture_is_deterministic() {
     let dir = TempDir::new("determinism");
@@ -330,7 +346,7 @@ fn fracture_is_deterministic() {
         ]);
         assert_ok(&out);
         let mut doc = read_json(Path::new(&report));
-        doc.as_object_mut().unwrap().remove("timings_ms");
+        strip_timings(&mut doc);
         (digest(&std::fs::read(glb).unwrap()), doc)
     };
     let (glb_a, report_a) = run(0);
@@ -579,4 +595,195 @@ fn real_building_with_64_cells() {
     let at = format!("{},{},{}", centre.x, centre.y, centre.z);
     let doc = fracture_and_check(&dir, &building, "64", &at, &radius.to_string());
     assert!(doc["fragments"].as_array().unwrap().len() > 1);
+}
+
+/// Writes `nodes` (name, mesh) as one glb in `dir`.
+fn write_nodes(
+    dir: &TempDir,
+    file: &str,
+    nodes: Vec<(&str, shardfall::mesh::Mesh, Value)>,
+) -> PathBuf {
+    let path = dir.path(file);
+    let nodes: Vec<OutputNode> = nodes
+        .into_iter()
+        .map(|(name, mesh, extras)| OutputNode {
+            name: name.into(),
+            mesh,
+            extras,
+            attributes: Default::default(),
+        })
+        .collect();
+    io::write_glb(&path, &nodes).unwrap();
+    path
+}
+
+/// A box without its floor (open at the bottom, like a city-model building).
+fn open_box(lo: DVec3, hi: DVec3) -> shardfall::mesh::Mesh {
+    let mut b = primitives::box_at(lo, hi);
+    let keep: Vec<usize> = (0..b.triangle_count())
+        .filter(|&t| !b.triangle(t).iter().all(|p| p.y == lo.y))
+        .collect();
+    b.indices = keep.iter().map(|&t| b.indices[t]).collect();
+    b.surfaces = keep.iter().map(|&t| b.surfaces[t]).collect();
+    b
+}
+
+#[test]
+fn fracture_each_node_in_the_blast_as_its_own_object() {
+    let dir = TempDir::new("nodes");
+    let input = write_nodes(
+        &dir,
+        "street.glb",
+        vec![
+            (
+                "house_a",
+                open_box(DVec3::ZERO, DVec3::new(4.0, 3.0, 4.0)),
+                Value::Null,
+            ),
+            (
+                "house_b",
+                open_box(DVec3::new(5.0, 0.0, 0.0), DVec3::new(9.0, 3.0, 4.0)),
+                serde_json::json!({"shardfall": {"mode": "shell", "thickness": 0.2}}),
+            ),
+            (
+                "far_away",
+                primitives::box_at(DVec3::splat(100.0), DVec3::splat(101.0)),
+                Value::Null,
+            ),
+        ],
+    );
+    let (glb, report) = (dir.str("out.glb"), dir.str("report.json"));
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        "24",
+        "--at",
+        "4.5,1.5,2",
+        "--radius",
+        "3",
+        "--out",
+        &glb,
+        "--report",
+        &report,
+    ]);
+    assert_ok(&out);
+    let doc = read_json(Path::new(&report));
+    assert_eq!(doc["untouched"], serde_json::json!(["far_away"]));
+    let objects = doc["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 2);
+    assert_eq!(objects[0]["report"]["mode"], "solid");
+    assert_eq!(objects[1]["report"]["mode"], "shell");
+    assert_eq!(objects[1]["report"]["thickness"], 0.2);
+    // The open houses were repaired (their floor filled) before fracture.
+    assert_eq!(objects[0]["report"]["repair"]["holes_filled"], 1);
+    assert!(doc["volume_error"].as_f64().unwrap() < 1e-9);
+    // Solid house: 48 m³; shell house: walls and roof 0.2 m thick, floor open.
+    let volume_of = |name: &str| -> f64 {
+        doc["fragments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|f| f["source"] == name)
+            .map(|f| f["volume"].as_f64().unwrap())
+            .sum()
+    };
+    assert!((volume_of("house_a") - 48.0).abs() < 1e-9);
+    let shell = volume_of("house_b");
+    assert!(
+        shell > 0.0 && shell < 48.0 - 3.6 * 2.8 * 3.6 + 1e-6,
+        "{shell}"
+    );
+
+    let nodes = io::load(Path::new(&glb)).unwrap();
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    for node in &nodes {
+        if node.name == "far_away" {
+            assert_eq!(node.mesh.triangle_count(), 12);
+            continue;
+        }
+        let (source, rest) = node.name.split_once('/').expect("<node>/fragment_<k>");
+        let k = *counts.get(source).unwrap_or(&0);
+        assert_eq!(rest, format!("fragment_{k}"));
+        counts.insert(source.to_string(), k + 1);
+        let extras = &node.extras.as_ref().unwrap()["shardfall"];
+        assert_eq!(extras["source"], source);
+        check_closed_manifold(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
+        check_oriented_outward(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
+    }
+    assert_eq!(counts.len(), 2);
+}
+
+#[test]
+fn bad_open_object_without_repair_names_the_node() {
+    let dir = TempDir::new("norepair");
+    let input = write_nodes(
+        &dir,
+        "open.glb",
+        vec![(
+            "shed",
+            open_box(DVec3::ZERO, DVec3::splat(2.0)),
+            Value::Null,
+        )],
+    );
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        "8",
+        "--at",
+        "1,1,1",
+        "--radius",
+        "2",
+        "--no-repair",
+        "--out",
+        &dir.str("out.glb"),
+    ]);
+    assert_bad_input(&out, &["shed", "not closed"]);
+    // Bad per-node mode in extras.
+    let input = write_nodes(
+        &dir,
+        "badmode.glb",
+        vec![(
+            "shed",
+            primitives::box_at(DVec3::ZERO, DVec3::splat(2.0)),
+            serde_json::json!({"shardfall": {"mode": "liquid"}}),
+        )],
+    );
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        "8",
+        "--at",
+        "1,1,1",
+        "--radius",
+        "2",
+        "--out",
+        &dir.str("out.glb"),
+    ]);
+    assert_bad_input(&out, &["shed", "liquid"]);
+    let out = shardfall(&[
+        "fracture",
+        input.to_str().unwrap(),
+        "--material",
+        "concrete",
+        "--cells",
+        "8",
+        "--at",
+        "1,1,1",
+        "--radius",
+        "2",
+        "--node-mode",
+        "shed",
+        "--out",
+        &dir.str("out.glb"),
+    ]);
+    assert_bad_input(&out, &["NAME=solid|shell"]);
 }
