@@ -8,7 +8,7 @@
 //! ([`FractureError::Internal`]). Typed errors for bad input are the expected outcome of
 //! most inputs and pass.
 
-use crate::{check_closed_manifold, volume};
+use crate::{check_closed_manifold, check_oriented_outward, volume};
 use glam::DVec3;
 use shardfall::clip::{FractureError, FractureOptions, Fracturer};
 use shardfall::mesh::io::{load_bytes, Format, LoadedNode};
@@ -31,6 +31,7 @@ pub const TARGETS: &[(&str, Harness)] = &[
     ("stl", stl),
     ("pattern_json", pattern_json),
     ("fracture_soup", fracture_soup),
+    ("repair_fracture", repair_fracture),
 ];
 
 fn clip(data: &[u8]) -> &[u8] {
@@ -165,6 +166,72 @@ pub fn fracture_soup(data: &[u8]) {
             );
         }
         Err(FractureError::Internal(msg)) => panic!("internal error: {msg}"),
+        Err(_) => {}
+    }
+}
+
+/// Decodes a soup ([`decode_soup`]) and puts it through the whole object pipeline
+/// ([`fracture_object`](shardfall::object::fracture_object): repair, winding-number
+/// closure, plates), solid or shell mode by the second-last byte. Whatever the soup,
+/// the result is either closed, outward fragments with finite positive volumes adding up
+/// to the solid the report says was fractured, or a typed error that is not internal.
+pub fn repair_fracture(data: &[u8]) {
+    use shardfall::object::{fracture_object, Mode, ObjectError, ObjectOptions};
+    let data = clip(data);
+    let Some(mesh) = decode_soup(data) else {
+        return;
+    };
+    let seed = u64::from(*data.last().unwrap_or(&0));
+    let mode = if data.len() >= 2 && data[data.len() - 2] % 2 == 1 {
+        Mode::Shell
+    } else {
+        Mode::Solid
+    };
+    let pattern = Pattern::concrete(12, seed, SitePacking::Uniform).expect("12-cell pattern");
+    let at = DVec3::new(0.1, -0.05, 0.07) * (seed as f64 / 255.0);
+    let placement = Placement::random(seed, at, 1.0);
+    let options = ObjectOptions::default()
+        .with_mode(mode)
+        .with_closure_resolution(16);
+    let mut fracturer = Fracturer::new();
+    match fracture_object(
+        &mut fracturer,
+        "soup",
+        &mesh,
+        &pattern,
+        &placement,
+        &options,
+    ) {
+        Ok(r) => {
+            let mut total = 0.0;
+            for (k, f) in r.set.fragments.iter().enumerate() {
+                if let Err(e) = check_closed_manifold(&f.mesh) {
+                    panic!("fragment {k} (cell {}) is not closed: {e}", f.cell);
+                }
+                if let Err(e) = check_oriented_outward(&f.mesh) {
+                    panic!("fragment {k} (cell {}): {e}", f.cell);
+                }
+                assert!(
+                    f.mass.volume.is_finite() && f.mass.volume > 0.0,
+                    "fragment {k}: volume {}",
+                    f.mass.volume
+                );
+                assert!(
+                    f.mesh.positions.iter().all(|p| p.is_finite()),
+                    "NaN position"
+                );
+                total += f.mass.volume;
+            }
+            let v = r.report.solid_volume;
+            assert!(
+                (total - v).abs() <= 1e-6 * v.abs().max(1e-12),
+                "fragment volumes {total} do not add up to the solid fractured, {v}"
+            );
+        }
+        Err(ObjectError::Fracture {
+            source: FractureError::Internal(msg),
+            ..
+        }) => panic!("internal error: {msg}"),
         Err(_) => {}
     }
 }
