@@ -29,6 +29,7 @@ pub const TARGETS: &[(&str, Harness)] = &[
     ("obj", obj),
     ("ply", ply),
     ("stl", stl),
+    ("cityjson", cityjson),
     ("pattern_json", pattern_json),
     ("fracture_soup", fracture_soup),
 ];
@@ -81,6 +82,11 @@ pub fn ply(data: &[u8]) {
 /// STL (ASCII and binary).
 pub fn stl(data: &[u8]) {
     load_format(data, Format::Stl);
+}
+
+/// CityJSON.
+pub fn cityjson(data: &[u8]) {
+    load_format(data, Format::CityJson);
 }
 
 /// The pattern JSON reader; a pattern it accepts must survive a write/read round trip

@@ -1,8 +1,9 @@
-//! Reading glTF 2.0 (`.glb`, `.gltf`), OBJ, PLY and STL into [`Mesh`]es, and writing
-//! fragments back out as `.glb`.
+//! Reading glTF 2.0 (`.glb`, `.gltf`), OBJ, PLY, STL and CityJSON (`.city.json`) into
+//! [`Mesh`]es, and writing fragments back out as `.glb`.
 //!
 //! Every loader returns one [`LoadedNode`] per object in the file (a glTF node, an OBJ
-//! `o`), its mesh in world coordinates and in `f64`, validated with [`Mesh::validate`].
+//! `o`, a CityJSON city object), its mesh in world coordinates and in `f64`, validated
+//! with [`Mesh::validate`].
 //! Malformed input is an [`IoError`], never a panic: counts in headers are checked
 //! against the bytes actually present before anything is allocated.
 //!
@@ -21,6 +22,7 @@
 //! assert_eq!(back[0].mesh.triangle_count(), 12);
 //! ```
 
+mod cityjson;
 mod glb_write;
 mod gltf_read;
 mod obj;
@@ -28,6 +30,7 @@ mod ply;
 mod stl;
 mod text;
 
+pub use cityjson::CityJsonStats;
 pub use glb_write::{glb_bytes, write_glb, OutputNode};
 
 use std::collections::BTreeMap;
@@ -54,12 +57,21 @@ pub enum Format {
     Ply,
     /// STL (ASCII or binary).
     Stl,
+    /// CityJSON 1.0 to 2.0 (`.city.json`, `.cityjson`): one node per city object, in
+    /// metres, Y-up, relative to a whole-metre origin stored in the node's extras.
+    CityJson,
 }
 
 impl Format {
     /// The format named by the file extension (case-insensitive), if it is one of ours.
+    /// Names ending in `.city.json` or `.cityjson` are CityJSON; any other `.json` is not
+    /// a mesh format (it is a fracture pattern file).
     #[must_use]
     pub fn from_path(path: &Path) -> Option<Format> {
+        let file_name = path.file_name()?.to_str()?.to_ascii_lowercase();
+        if file_name.ends_with(".city.json") || file_name.ends_with(".cityjson") {
+            return Some(Format::CityJson);
+        }
         let ext = path.extension()?.to_str()?.to_ascii_lowercase();
         Some(match ext.as_str() {
             "glb" => Format::Glb,
@@ -80,6 +92,7 @@ impl Format {
             Format::Obj => "obj",
             Format::Ply => "ply",
             Format::Stl => "stl",
+            Format::CityJson => "cityjson",
         }
     }
 }
@@ -97,9 +110,10 @@ pub enum IoError {
         #[source]
         source: std::io::Error,
     },
-    /// The extension of `path` is not one of `.glb`, `.gltf`, `.obj`, `.ply`, `.stl`.
-    /// Rename the file or call [`load_bytes`] with an explicit [`Format`].
-    #[error("unknown mesh format for {} (expected .glb, .gltf, .obj, .ply or .stl)", path.display())]
+    /// The extension of `path` is not one of `.glb`, `.gltf`, `.obj`, `.ply`, `.stl`,
+    /// `.city.json`, `.cityjson`. Rename the file or call [`load_bytes`] with an explicit
+    /// [`Format`].
+    #[error("unknown mesh format for {} (expected .glb, .gltf, .obj, .ply, .stl, .city.json or .cityjson)", path.display())]
     UnknownFormat {
         /// The file involved.
         path: PathBuf,
@@ -122,6 +136,57 @@ pub enum IoError {
     /// A mesh was read but its buffers are unusable (NaN positions, bad indices).
     #[error("invalid mesh: {0}")]
     Mesh(#[from] MeshError),
+    /// CityJSON: the bytes are not JSON at all (`message` is the JSON parser's, with the
+    /// line and column).
+    #[error("CityJSON: not JSON: {message}")]
+    NotJson {
+        /// What the JSON parser reported.
+        message: String,
+    },
+    /// CityJSON: valid JSON, but not a CityJSON object: not a JSON object, or its `type`
+    /// is missing or is not `"CityJSON"` (`found` is the `type` given, if any; a
+    /// `"CityJSONFeature"` line of a `.city.jsonl` stream is not read).
+    #[error("CityJSON: not a CityJSON document (type is {}, expected \"CityJSON\")", found.as_deref().map_or_else(|| "missing".to_string(), |t| format!("{t:?}")))]
+    NotCityJson {
+        /// The document's `type`, when it has a string one.
+        found: Option<String>,
+    },
+    /// CityJSON: a geometry refers to a vertex that does not exist (`vertices`, or
+    /// `vertices-templates` for a template).
+    #[error("CityJSON: vertex index {index} in {object} is out of range ({count} vertices)")]
+    VertexIndexOutOfRange {
+        /// The city object (`"<type>/<id>"`) or template (`"template <i>"`) involved.
+        object: String,
+        /// The index found.
+        index: u64,
+        /// Number of vertices it indexes into.
+        count: usize,
+    },
+    /// CityJSON: a geometry's `boundaries` do not have the nesting its `type` requires
+    /// (arrays where indices belong or the reverse) or hold something other than
+    /// non-negative integers.
+    #[error("CityJSON: malformed boundaries in {object}: {message}")]
+    MalformedBoundaries {
+        /// The city object (`"<type>/<id>"`) or template involved.
+        object: String,
+        /// What was found and what was expected.
+        message: String,
+    },
+    /// CityJSON: the `transform` is unusable: not three finite numbers for `scale` and
+    /// `translate`, or a zero scale.
+    #[error("CityJSON: bad transform: {message}")]
+    BadTransform {
+        /// What was wrong.
+        message: String,
+    },
+    /// CityJSON: another part of the document has the wrong shape (`CityObjects` not an
+    /// object, a vertex that is not three numbers, an unknown geometry type, a
+    /// `GeometryInstance` naming a template that does not exist, a bad matrix).
+    #[error("CityJSON: invalid document: {message}")]
+    InvalidCityJson {
+        /// What was wrong and where.
+        message: String,
+    },
     /// The file parsed but holds no triangles (only points/lines, or no geometry at all).
     #[error("no triangle meshes in {}", path.display())]
     NoMeshes {
@@ -144,11 +209,12 @@ impl IoError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedNode {
     /// The node or object name (glTF node name, else mesh name, else `node_<i>`; OBJ `o`
-    /// name; otherwise the file stem).
+    /// name; CityJSON `"<type>/<id>"`; otherwise the file stem).
     pub name: String,
     /// The geometry, in world coordinates.
     pub mesh: Mesh,
-    /// glTF node extras, parsed; `None` for other formats or when absent.
+    /// glTF node extras, parsed; for CityJSON `{"cityjson": {"type", "id", "lod",
+    /// "origin"}}` plus the object's attributes; `None` for other formats or when absent.
     pub extras: Option<serde_json::Value>,
     /// Custom `SCALAR` float vertex attributes (glTF only), one value per vertex of `mesh`;
     /// vertices of primitives without an attribute get 0.
@@ -208,6 +274,17 @@ pub fn load_merged(path: &Path) -> Result<Mesh, IoError> {
     Ok(mesh)
 }
 
+/// Reads a CityJSON document from bytes, as [`load_bytes`] with [`Format::CityJson`]
+/// does, and also returns what the reader skipped on the way ([`CityJsonStats`]).
+///
+/// # Errors
+/// As [`load_bytes`]: the CityJSON variants of [`IoError`], invalid meshes, and
+/// [`IoError::NoMeshes`] when no city object has surface geometry.
+pub fn read_cityjson(bytes: &[u8]) -> Result<(Vec<LoadedNode>, CityJsonStats), IoError> {
+    let (nodes, stats) = cityjson::read(bytes)?;
+    Ok((finish(nodes, Path::new("cityjson"))?, stats))
+}
+
 fn load_impl(
     bytes: &[u8],
     format: Format,
@@ -220,7 +297,13 @@ fn load_impl(
         Format::Obj => obj::read(bytes, stem)?,
         Format::Ply => vec![plain_node(stem, ply::read(bytes)?)],
         Format::Stl => vec![plain_node(stem, stl::read(bytes)?)],
+        Format::CityJson => cityjson::read(bytes)?.0,
     };
+    finish(nodes, path)
+}
+
+/// Drops empty nodes, then validates the rest; no node left is [`IoError::NoMeshes`].
+fn finish(nodes: Vec<LoadedNode>, path: &Path) -> Result<Vec<LoadedNode>, IoError> {
     let nodes: Vec<LoadedNode> = nodes
         .into_iter()
         .filter(|n| !n.mesh.indices.is_empty())
