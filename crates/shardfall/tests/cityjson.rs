@@ -305,6 +305,41 @@ fn degenerate_rings_are_skipped_never_a_panic() {
 }
 
 #[test]
+fn self_touching_rings_are_split_at_the_pinch() {
+    // Two unit squares joined at the corner (1, 1), as one ring visiting it twice.
+    let v = json!([
+        [0, 0, 0],
+        [1, 0, 0],
+        [1, 1, 0],
+        [2, 1, 0],
+        [2, 2, 0],
+        [1, 2, 0],
+        [0, 1, 0]
+    ]);
+    let g =
+        json!([{"type": "MultiSurface", "lod": "1", "boundaries": [[[0, 1, 2, 3, 4, 5, 2, 6]]]}]);
+    let (nodes, stats) = read_cityjson(doc_with(&g, &v).as_bytes()).unwrap();
+    assert_eq!(stats.triangulation_fallbacks, 0);
+    let m = &nodes[0].mesh;
+    assert!((m.area() - 2.0).abs() < 1e-12, "{}", m.area());
+    assert_eq!(m.triangle_count(), 4);
+    assert_eq!(m.positions.len(), 7);
+    for t in 0..m.triangle_count() {
+        let [a, b, c] = m.triangle(t);
+        assert!((b - a).cross(c - a).y > 0.0);
+    }
+    // A long ring going round the same square again and again is skipped quickly, not
+    // ear-clipped in cubic time.
+    let ring: Vec<u64> = (0..6000).map(|k| [0, 1, 2, 6][k % 4]).collect();
+    let g = json!([{"type": "MultiSurface", "lod": "1", "boundaries": [[ring], [[0, 1, 2]]]}]);
+    let start = std::time::Instant::now();
+    let (nodes, stats) = read_cityjson(doc_with(&g, &v).as_bytes()).unwrap();
+    assert!(start.elapsed().as_secs_f64() < 5.0);
+    assert_eq!(stats.skipped_rings, 1);
+    assert_eq!(nodes[0].mesh.triangle_count(), 1);
+}
+
+#[test]
 fn highest_lod_wins_ties_take_the_first() {
     let tri = |a: u64, b: u64, c: u64| json!([[[a, b, c]]]);
     let g = json!([

@@ -26,7 +26,7 @@
 //!
 //! Textures, materials of the `appearance` and the other LoDs are not read.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 use glam::{DMat3, DMat4, DVec2, DVec3};
@@ -48,7 +48,8 @@ pub struct CityJsonStats {
     pub nodes: usize,
     /// Rings skipped: fewer than 3 distinct points, zero area, non-finite coordinates
     /// (a skipped outer ring takes its holes with it, all counted), holes lying outside
-    /// their polygon, and empty surfaces.
+    /// their polygon, empty surfaces, and the rings of polygons over 1024 points that
+    /// visit a point twice.
     pub skipped_rings: usize,
     /// `GeometryInstance` geometries skipped because the file has no
     /// `"geometry-templates"`.
@@ -408,6 +409,17 @@ impl Builder {
             pts.extend_from_slice(&hole2);
             corners.extend_from_slice(&hole);
         }
+        if has_repeated_point(&pts) {
+            if pts.len() > MAX_REPEATING_POINTS {
+                // Splitting is quadratic; such rings are not real building geometry.
+                stats.skipped_rings += loops.len();
+                return;
+            }
+            // A ring that touches itself (or a hole touching its outer ring) shares points:
+            // give each point one slot and split the rings where they revisit one, so the
+            // constrained Delaunay triangulation sees simple loops meeting at vertices.
+            (pts, corners, loops) = split_pinches(&pts, &corners, &loops);
+        }
         let mut tris = Vec::new();
         if triangulate(&pts, &loops, &mut tris) {
             stats.triangulation_fallbacks += 1;
@@ -434,6 +446,62 @@ impl Builder {
             materials: self.materials,
         }
     }
+}
+
+/// Polygons with more points than this that visit a point twice are skipped and counted
+/// (splitting them into simple loops is quadratic). Real rings that touch themselves are
+/// far smaller.
+const MAX_REPEATING_POINTS: usize = 1024;
+
+/// A polygon ready to triangulate: 2D points, their `(vertex id, position)`, loops.
+type PolygonLoops = (Vec<DVec2>, Vec<(u64, DVec3)>, Vec<Vec<u32>>);
+
+/// One slot per distinct point, and every loop split where it revisits a slot into
+/// sub-loops of at least 3 slots (shorter ones are spikes without area).
+fn split_pinches(pts: &[DVec2], corners: &[(u64, DVec3)], loops: &[Vec<u32>]) -> PolygonLoops {
+    let mut slot_of: HashMap<(u64, u64), u32> = HashMap::new();
+    let mut new_pts = Vec::new();
+    let mut new_corners = Vec::new();
+    let slot: Vec<u32> = pts
+        .iter()
+        .zip(corners)
+        .map(|(p, c)| {
+            let key = ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
+            *slot_of.entry(key).or_insert_with(|| {
+                new_pts.push(*p);
+                new_corners.push(*c);
+                new_pts.len() as u32 - 1
+            })
+        })
+        .collect();
+    let mut new_loops = Vec::new();
+    for l in loops {
+        let mut stack: Vec<u32> = Vec::with_capacity(l.len());
+        for &k in l {
+            let s = slot[k as usize];
+            if let Some(j) = stack.iter().position(|&x| x == s) {
+                let sub: Vec<u32> = stack.drain(j..).collect();
+                stack.push(s);
+                if sub.len() >= 3 {
+                    new_loops.push(sub);
+                }
+            } else {
+                stack.push(s);
+            }
+        }
+        if stack.len() >= 3 {
+            new_loops.push(stack);
+        }
+    }
+    (new_pts, new_corners, new_loops)
+}
+
+/// True when two of `pts` are the same point.
+fn has_repeated_point(pts: &[DVec2]) -> bool {
+    let mut seen = HashSet::with_capacity(pts.len());
+    // `+ 0.0` makes -0 and +0 one key.
+    !pts.iter()
+        .all(|p| seen.insert(((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits())))
 }
 
 /// Drops repeated consecutive positions (and a closing repeat of the first); reverses
