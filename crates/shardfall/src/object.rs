@@ -18,7 +18,7 @@
 //!    - open components that enclose volume (the generalized winding number, see
 //!      [`winding`](crate::winding), exceeds ½ somewhere around them) are replaced by the
 //!      closed surface of the solid the winding number defines
-//!      ([`isosurface`](crate::mesh::isosurface), to within a grid cell), then fractured;
+//!      ([`crate::mesh::isosurface`], to within a grid cell), then fractured;
 //!    - open components that enclose nothing (sheets: leaf cards, single walls, roofs
 //!      as loose polygons) become plates of the object's thickness
 //!      ([`shell`](crate::shell)) so they do not vanish;

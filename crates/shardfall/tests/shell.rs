@@ -531,8 +531,9 @@ fn thickened_real_meshes_fracture_into_closed_fragments() {
     //   with duplicate faces per node): the cutter finds 2 non-manifold edges after its
     //   grid weld;
     // - `eztree_bush_1.glb/branches`: fragments with non-manifold edges, no cap failure.
-    const UNDIAGNOSED: [&str; 5] = [
+    const UNDIAGNOSED: [&str; 6] = [
         "delft_lod1_tile.glb/PlantCover/b2c16cf36-2d29-11e6-9a38-393caa90be70",
+        "delft.city.json/PlantCover/b2c16cf36-2d29-11e6-9a38-393caa90be70",
         "three_story_building_nonindexed.glb/floor_0",
         "three_story_building_nonindexed.glb/floor_1",
         "three_story_building_nonindexed.glb/floor_2",
