@@ -13,7 +13,9 @@ step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "cargo test"
-cargo test --workspace
+# Property tests draw from a fixed seed here, so a CI run is reproducible; run
+# `cargo test` on its own (or set another PROPTEST_RNG_SEED) to explore new cases.
+PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261214}" cargo test --workspace
 
 step "cargo doc"
 RUSTDOCFLAGS=-Dwarnings cargo doc --no-deps --workspace

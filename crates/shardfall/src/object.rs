@@ -674,18 +674,41 @@ impl Run<'_> {
         Ok(())
     }
 
-    /// True when the winding number of `comp` exceeds ½ somewhere on a coarse grid over
-    /// its bounds: the open surface wraps a volume (a scan with a hole), as opposed to a
-    /// sheet (winding number at most ½ in magnitude off the surface).
+    /// True when `comp` wraps a volume: just behind and just in front of its triangles
+    /// (at up to 64 of them, spread over the mesh) the winding number is near 1 on one
+    /// side and 0 on the other, as for a scan with a hole; for a sheet (a leaf card, a
+    /// wall) it is near ±½ on both. The jump across the surface is 1 either way; the
+    /// side that reaches 1 is what tells them apart.
     fn encloses_volume(&mut self, comp: &Mesh) -> bool {
         let t = Instant::now();
         let result = (|| {
             let wn = WindingNumber::new(comp).ok()?;
             let (lo, hi) = comp.bounds()?;
-            let grid = Grid::around(lo, hi, 12);
-            let points = grid_points(&grid);
+            let eps = 1e-4 * (hi - lo).length();
+            let n = comp.triangle_count();
+            let stride = n.div_ceil(64).max(1);
+            let mut points = Vec::new();
+            for tri in (0..n).step_by(stride) {
+                let [a, b, c] = comp.triangle(tri);
+                let normal = (b - a).cross(c - a);
+                let len = normal.length();
+                if !(len > 0.0 && len.is_finite()) {
+                    continue;
+                }
+                let centre = (a + b + c) / 3.0;
+                let offset = normal / len * eps;
+                points.push(centre - offset);
+                points.push(centre + offset);
+            }
+            if points.is_empty() {
+                return Some(false);
+            }
             let values = wn.at_many(&points);
-            Some(values.iter().any(|w| *w > 0.75))
+            let wrapped = values
+                .chunks_exact(2)
+                .filter(|w| w[0].abs().max(w[1].abs()) > 0.75)
+                .count();
+            Some(2 * wrapped >= values.len() / 2)
         })()
         .unwrap_or(false);
         self.timings.winding += ms(t);

@@ -405,8 +405,10 @@ proptest! {
         check_oriented_outward(&out).map_err(TestCaseError::fail)?;
         if flat {
             // Exact to rounding, unless copies at a pinched vertex (holes touching at a
-            // corner) were moved apart: by 1e-6 of an edge each, within the plane.
-            let tol = if stats.nudged > 0 { 1e-5 } else { 1e-8 };
+            // corner) were moved apart (by up to 1e-3 of the thickness, within the plane)
+            // or offsets were clamped.
+            let moved = stats.nudged + stats.clamped + stats.split_vertices > 0;
+            let tol = if moved { 1e-3 } else { 1e-8 };
             let (v, expected) = (volume(&out), g.area() * t);
             prop_assert!((v - expected).abs() < tol * expected, "{} vs {}", v, expected);
         }

@@ -367,22 +367,53 @@ impl Repaired {
             .map(|&c| c as usize + 1)
             .max()
             .unwrap_or(0);
+        let m = &self.mesh;
         let mut out: Vec<Mesh> = (0..count)
             .map(|_| Mesh {
-                positions: self.mesh.positions.clone(),
-                normals: self.mesh.normals.clone(),
-                uvs: self.mesh.uvs.clone(),
+                positions: Vec::new(),
+                normals: m.normals.as_ref().map(|_| Vec::new()),
+                uvs: m.uvs.as_ref().map(|_| Vec::new()),
                 indices: Vec::new(),
                 surfaces: Vec::new(),
-                materials: self.mesh.materials.clone(),
+                materials: m.materials.clone(),
             })
             .collect();
-        for (t, &c) in self.triangle_components.iter().enumerate() {
-            out[c as usize].indices.push(self.mesh.indices[t]);
-            out[c as usize].surfaces.push(self.mesh.surfaces[t]);
+        // Vertices in order of first use per component (linear in the mesh size, however
+        // many components: a tree's leaf cards are hundreds).
+        // Triangles grouped by component (counting sort, stable), so that each
+        // component's vertex numbering is settled before the next one starts.
+        let mut start = vec![0usize; count + 1];
+        for &c in &self.triangle_components {
+            start[c as usize + 1] += 1;
         }
-        for m in &mut out {
-            m.compact();
+        for c in 0..count {
+            start[c + 1] += start[c];
+        }
+        let mut order = vec![0usize; self.triangle_components.len()];
+        for (t, &c) in self.triangle_components.iter().enumerate() {
+            order[start[c as usize]] = t;
+            start[c as usize] += 1;
+        }
+        let mut local = vec![(u32::MAX, 0u32); m.positions.len()];
+        for t in order {
+            let c = self.triangle_components[t];
+            let part = &mut out[c as usize];
+            let tri = m.indices[t].map(|v| {
+                let slot = &mut local[v as usize];
+                if slot.0 != c {
+                    *slot = (c, part.positions.len() as u32);
+                    part.positions.push(m.positions[v as usize]);
+                    if let (Some(dst), Some(src)) = (part.normals.as_mut(), m.normals.as_ref()) {
+                        dst.push(src[v as usize]);
+                    }
+                    if let (Some(dst), Some(src)) = (part.uvs.as_mut(), m.uvs.as_ref()) {
+                        dst.push(src[v as usize]);
+                    }
+                }
+                slot.1
+            });
+            part.indices.push(tri);
+            part.surfaces.push(m.surfaces[t]);
         }
         out
     }
