@@ -10,7 +10,7 @@ use glam::DVec2;
 use crate::clip::FxMap;
 
 /// A triangle: its tile and its index in the tile's mesh.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub(super) struct TriRef {
     pub tile: u32,
     pub tri: u32,
@@ -28,12 +28,21 @@ pub(super) struct Grid {
 }
 
 impl Grid {
-    /// A grid over `boxes` (horizontal bounds per triangle) inside `lo..hi`, with about
-    /// one triangle per cell.
-    pub fn build(lo: DVec2, hi: DVec2, boxes: &[(TriRef, DVec2, DVec2)]) -> Grid {
+    /// A grid over the triangles of `tiles` (`tri_2d(tile, k)` gives triangle `k` of tile
+    /// `tile` in the horizontal plane; `counts[tile]` triangles each), whose horizontal
+    /// bounds are `lo..hi`, with a cell of about twice the mean triangle's side.
+    pub fn build(
+        lo: DVec2,
+        hi: DVec2,
+        counts: &[usize],
+        tri_2d: impl Fn(usize, usize) -> [DVec2; 3],
+    ) -> Grid {
         let size = (hi - lo).max(DVec2::splat(1e-9));
-        let n = boxes.len().max(1) as f64;
-        let mut cell = (size.x * size.y / n).sqrt();
+        let total: usize = counts.iter().sum();
+        let n = total.max(1) as f64;
+        // Two mean sides per cell: a triangle's box then meets about 2 × 2 cells, against
+        // about 3 × 3 at one side per cell, with a few more triangles per query.
+        let mut cell = 2.0 * (size.x * size.y / n).sqrt();
         if !(cell.is_finite() && cell > 0.0) {
             cell = size.x.max(size.y);
         }
@@ -53,12 +62,19 @@ impl Grid {
             items: Vec::new(),
             extra: FxMap::default(),
         };
-        for (_, a, b) in boxes {
-            let (x0, x1, y0, y1) = grid.range(*a, *b);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    grid.start[y * nx + x + 1] += 1;
+        // Cell ranges once (x0, x1, y0, y1), then count and fill from them.
+        let mut ranges: Vec<[u32; 4]> = Vec::with_capacity(total);
+        for (tile, &count) in counts.iter().enumerate() {
+            for k in 0..count {
+                let t = tri_2d(tile, k);
+                let (a, b) = (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
+                let (x0, x1, y0, y1) = grid.range(a, b);
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        grid.start[y * nx + x + 1] += 1;
+                    }
                 }
+                ranges.push([x0 as u32, x1 as u32, y0 as u32, y1 as u32]);
             }
         }
         for i in 0..nx * ny {
@@ -66,13 +82,22 @@ impl Grid {
         }
         let mut fill = grid.start.clone();
         grid.items = vec![TriRef { tile: 0, tri: 0 }; grid.start[nx * ny] as usize];
-        for (t, a, b) in boxes {
-            let (x0, x1, y0, y1) = grid.range(*a, *b);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let c = y * nx + x;
-                    grid.items[fill[c] as usize] = *t;
-                    fill[c] += 1;
+        let mut r = ranges.iter();
+        for (tile, &count) in counts.iter().enumerate() {
+            for k in 0..count {
+                let Some(&[x0, x1, y0, y1]) = r.next() else {
+                    break;
+                };
+                let t = TriRef {
+                    tile: tile as u32,
+                    tri: k as u32,
+                };
+                for y in y0 as usize..=y1 as usize {
+                    for x in x0 as usize..=x1 as usize {
+                        let c = y * nx + x;
+                        grid.items[fill[c] as usize] = t;
+                        fill[c] += 1;
+                    }
                 }
             }
         }
@@ -80,11 +105,13 @@ impl Grid {
     }
 
     fn coord(&self, v: f64, origin: f64, n: usize) -> usize {
-        let c = ((v - origin) * self.inv_cell).floor();
-        if c.is_nan() || c < 0.0 {
-            0
-        } else {
+        // Truncation is the floor for the non-negative values kept; below 0 (and NaN)
+        // clamps to the first cell, above to the last (`as` saturates).
+        let c = (v - origin) * self.inv_cell;
+        if c > 0.0 {
             (c as usize).min(n - 1)
+        } else {
+            0
         }
     }
 

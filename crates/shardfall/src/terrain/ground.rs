@@ -21,13 +21,17 @@ use glam::{DVec2, DVec3, Vec3};
 
 use super::grid::{Grid, TriRef};
 use super::refine::{self, bounds2, longest_edge, meets_disc};
+use super::stamp::Stamped;
 use super::weld::Weld;
 use super::{CraterError, CraterOptions, UpAxis, MAX_RADIUS};
 use crate::clip::FxMap;
 use crate::mesh::{Mesh, MeshError};
 
 /// One ground mesh and its crater state.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Cloning keeps the spare capacity [`Ground::new`] reserved, so a clone's first crater
+/// does not reallocate the buffers either.
+#[derive(Debug, PartialEq)]
 pub struct GroundTile {
     /// The mesh, in world coordinates.
     pub mesh: Mesh,
@@ -50,7 +54,45 @@ impl GroundTile {
     pub fn with_displacement(mesh: Mesh, displacement: Vec<f64>) -> Self {
         GroundTile { mesh, displacement }
     }
+
+    /// Room for `vertices` more vertices and `triangles` more triangles in every buffer
+    /// refinement grows.
+    fn reserve(&mut self, vertices: usize, triangles: usize) {
+        let m = &mut self.mesh;
+        m.positions.reserve(vertices);
+        if let Some(n) = &mut m.normals {
+            n.reserve(vertices);
+        }
+        if let Some(uv) = &mut m.uvs {
+            uv.reserve(vertices);
+        }
+        self.displacement.reserve(vertices);
+        m.indices.reserve(triangles);
+        m.surfaces.reserve(triangles);
+    }
 }
+
+impl Clone for GroundTile {
+    fn clone(&self) -> Self {
+        let mut t = GroundTile {
+            mesh: self.mesh.clone(),
+            displacement: self.displacement.clone(),
+        };
+        let m = &self.mesh;
+        t.reserve(
+            m.positions.capacity() - m.positions.len(),
+            m.indices.capacity() - m.indices.len(),
+        );
+        t
+    }
+}
+
+/// Vertices (and twice as many triangles) of spare capacity [`Ground::new`] gives every
+/// tile (at most its own size) on top of a sixteenth of its size: a crater of the default
+/// refinement adds about a hundred vertices per metre of radius, and a tile's first
+/// crater would otherwise copy all its buffers (milliseconds on a 100k-vertex tile) to
+/// grow them.
+const HEADROOM: usize = 4096;
 
 /// How the ground is prepared.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -132,13 +174,13 @@ pub struct CraterOutcome {
 #[derive(Default, Clone)]
 struct Scratch {
     weld: Weld,
-    /// `(tile << 32) | vertex` → weld id.
-    vweld: FxMap<u64, u32>,
+    /// `(tile, vertex)` → weld id.
+    vweld: Stamped,
     /// Triangles looked at by this crater, with their index in `known_list`.
-    known: FxMap<TriRef, u32>,
+    known: Stamped,
     known_list: Vec<TriRef>,
     /// Welded edge → the known triangles that have it.
-    edges: FxMap<u64, Vec<TriRef>>,
+    edges: FxMap<u64, EdgeTris>,
     /// Edges whose triangles were all found by a grid query.
     queried: FxMap<u64, ()>,
     children: Vec<[u32; 3]>,
@@ -157,6 +199,45 @@ pub struct Ground {
     tol: f64,
     grid: Grid,
     scratch: Scratch,
+}
+
+/// The known triangles having one welded edge: two on a manifold edge, four across a
+/// tile seam; kept inline up to four.
+#[derive(Clone, Default)]
+struct EdgeTris {
+    n: u8,
+    inline: [TriRef; 4],
+    more: Vec<TriRef>,
+}
+
+impl EdgeTris {
+    fn push(&mut self, t: TriRef) {
+        if usize::from(self.n) < self.inline.len() {
+            self.inline[usize::from(self.n)] = t;
+            self.n += 1;
+        } else {
+            self.more.push(t);
+        }
+    }
+
+    /// Removes every occurrence of `t`, keeping the order of the others.
+    fn remove(&mut self, t: TriRef) {
+        let rest: Vec<TriRef> = self.iter().filter(|&x| x != t).collect();
+        if rest.len() == self.iter().count() {
+            return;
+        }
+        *self = EdgeTris::default();
+        for x in rest {
+            self.push(x);
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = TriRef> + '_ {
+        self.inline[..usize::from(self.n)]
+            .iter()
+            .chain(&self.more)
+            .copied()
+    }
 }
 
 const MAX_ROUNDS: usize = 400;
@@ -179,7 +260,7 @@ impl Ground {
     /// for unusable buffers, [`CraterError::InvalidDisplacement`] for a state of the wrong
     /// length or with non-finite values, [`CraterError::InvalidOption`] for a bad weld
     /// tolerance.
-    pub fn new(tiles: Vec<GroundTile>, options: &GroundOptions) -> Result<Ground, CraterError> {
+    pub fn new(mut tiles: Vec<GroundTile>, options: &GroundOptions) -> Result<Ground, CraterError> {
         if tiles.is_empty() {
             return Err(CraterError::EmptyMesh { tile: 0 });
         }
@@ -223,24 +304,26 @@ impl Ground {
             }
             None => ((hi3 - lo3).length() * 1e-7).max(1e-12),
         };
-        let mut boxes = Vec::new();
+        for t in &mut tiles {
+            let (v, f) = (t.mesh.positions.len(), t.mesh.indices.len());
+            t.reserve(HEADROOM.min(v) + v / 16, (2 * HEADROOM).min(f) + f / 16);
+        }
         let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
-        for (ti, t) in tiles.iter().enumerate() {
+        for t in &tiles {
             let m = &t.mesh;
-            boxes.reserve(m.indices.len());
-            for (k, tri) in m.indices.iter().enumerate() {
-                let p = tri.map(|i| up.horizontal(m.positions[i as usize]));
-                let (a, b) = bounds2(p);
-                lo = lo.min(a);
-                hi = hi.max(b);
-                let r = TriRef {
-                    tile: ti as u32,
-                    tri: k as u32,
-                };
-                boxes.push((r, a, b));
+            for tri in &m.indices {
+                for &i in tri {
+                    let p = up.horizontal(m.positions[i as usize]);
+                    lo = lo.min(p);
+                    hi = hi.max(p);
+                }
             }
         }
-        let grid = Grid::build(lo, hi, &boxes);
+        let counts: Vec<usize> = tiles.iter().map(|t| t.mesh.indices.len()).collect();
+        let grid = Grid::build(lo, hi, &counts, |tile, k| {
+            let m = &tiles[tile].mesh;
+            m.indices[k].map(|i| up.horizontal(m.positions[i as usize]))
+        });
         Ok(Ground {
             tiles,
             up,
@@ -300,13 +383,12 @@ impl Ground {
     }
 
     fn weld_of(&mut self, tile: u32, v: u32) -> u32 {
-        let key = vkey(tile, v);
-        if let Some(&w) = self.scratch.vweld.get(&key) {
+        if let Some(w) = self.scratch.vweld.get(tile, v) {
             return w;
         }
         let p = self.tiles[tile as usize].mesh.positions[v as usize];
         let w = self.scratch.weld.id(p);
-        self.scratch.vweld.insert(key, w);
+        self.scratch.vweld.insert(tile, v, w);
         w
     }
 
@@ -337,17 +419,17 @@ impl Ground {
     fn unindex_edges(&mut self, t: TriRef) {
         for key in self.tri_keys(t) {
             if let Some(list) = self.scratch.edges.get_mut(&key) {
-                list.retain(|&x| x != t);
+                list.remove(t);
             }
         }
     }
 
     fn add_known(&mut self, t: TriRef) {
-        if self.scratch.known.contains_key(&t) {
+        if self.scratch.known.contains(t.tile, t.tri) {
             return;
         }
         let n = self.scratch.known_list.len() as u32;
-        self.scratch.known.insert(t, n);
+        self.scratch.known.insert(t.tile, t.tri, n);
         self.scratch.known_list.push(t);
         self.index_edges(t);
     }
@@ -366,7 +448,7 @@ impl Ground {
         self.grid.for_each(mid, mid, |t| found.push(t));
         for t in found {
             let new = t.tri >= self.scratch.first_new[t.tile as usize];
-            if new || self.scratch.known.contains_key(&t) {
+            if new || self.scratch.known.contains(t.tile, t.tri) {
                 continue;
             }
             if self.tri_keys(t).contains(&key) {
@@ -596,6 +678,7 @@ impl Ground {
         for &(_, key, a, b) in &marks {
             self.complete_edge(key, a, b, square);
             let tris = self.scratch.edges.get(&key).cloned().unwrap_or_default();
+            let tris = tris.iter();
             cost.clear();
             slots.clear();
             for t in tris {
@@ -713,7 +796,7 @@ impl Ground {
         t.displacement
             .push((t.displacement[a] + t.displacement[b]) * 0.5);
         let w = self.scratch.weld.id(p);
-        self.scratch.vweld.insert(vkey(tile, i), w);
+        self.scratch.vweld.insert(tile, i, w);
         i
     }
 
@@ -768,7 +851,7 @@ impl Ground {
             found.sort_unstable();
             found.dedup();
             for t in found {
-                if self.scratch.known.contains_key(&t) {
+                if self.scratch.known.contains(t.tile, t.tri) {
                     continue;
                 }
                 let tw = self.tri_weld(t);

@@ -36,6 +36,7 @@ mod ground;
 mod heightfield;
 mod profile;
 mod refine;
+mod stamp;
 mod weld;
 
 pub use error::CraterError;

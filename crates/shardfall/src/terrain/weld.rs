@@ -12,8 +12,10 @@ use crate::clip::FxMap;
 pub(super) struct Weld {
     tol: f64,
     inv_cell: f64,
-    /// First representative in each cell; representatives chain by `next`.
-    heads: FxMap<[i64; 3], u32>,
+    /// First representative in each cell; representatives chain by `next`. Cells are
+    /// keyed by a hash of their coordinates: cells whose keys collide share a chain, which
+    /// only adds candidates to the exact test.
+    heads: FxMap<u64, u32>,
     next: Vec<u32>,
     /// Position of each representative (the first point given that id).
     pub reps: Vec<DVec3>,
@@ -32,15 +34,34 @@ impl Weld {
 
     fn cell(&self, p: DVec3) -> ([i64; 3], [f64; 3]) {
         let q = p * self.inv_cell;
-        let f = q.floor();
+        // floor without the libm call (truncation, one down for negative non-integers).
+        let floor = |x: f64| {
+            let t = x as i64 as f64;
+            if t > x {
+                t - 1.0
+            } else {
+                t
+            }
+        };
+        let f = glam::DVec3::new(floor(q.x), floor(q.y), floor(q.z));
         (
             [f.x as i64, f.y as i64, f.z as i64],
             [q.x - f.x, q.y - f.y, q.z - f.z],
         )
     }
 
+    fn key(cell: [i64; 3]) -> u64 {
+        (cell[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (cell[1] as u64)
+                .wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+                .rotate_left(21)
+            ^ (cell[2] as u64)
+                .wrapping_mul(0x1656_67B1_9E37_79F9)
+                .rotate_left(42)
+    }
+
     fn find_in(&self, cell: [i64; 3], p: DVec3) -> Option<u32> {
-        let mut r = *self.heads.get(&cell)?;
+        let mut r = *self.heads.get(&Self::key(cell))?;
         while r != NONE {
             let d = (self.reps[r as usize] - p).abs();
             if d.x <= self.tol && d.y <= self.tol && d.z <= self.tol {
@@ -83,7 +104,7 @@ impl Weld {
         }
         let id = self.reps.len() as u32;
         self.reps.push(p);
-        let head = self.heads.entry(cell).or_insert(NONE);
+        let head = self.heads.entry(Self::key(cell)).or_insert(NONE);
         self.next.push(*head);
         *head = id;
         id
