@@ -184,6 +184,12 @@ struct Scratch {
     /// Edges whose triangles were all found by a grid query.
     queried: FxMap<u64, ()>,
     children: Vec<[u32; 3]>,
+    /// Per-round working sets, kept for their capacity.
+    marked: FxMap<u64, ()>,
+    masks: FxMap<TriRef, u8>,
+    pairs: FxMap<(u32, u32, u32), ()>,
+    mids: FxMap<(u32, u32, u32), u32>,
+    found: Vec<TriRef>,
     /// Triangles per tile when the crater began: later ones are this crater's, all known.
     first_new: Vec<u32>,
 }
@@ -222,6 +228,18 @@ impl EdgeTris {
 
     /// Removes every occurrence of `t`, keeping the order of the others.
     fn remove(&mut self, t: TriRef) {
+        if self.more.is_empty() {
+            let n = usize::from(self.n);
+            let mut k = 0;
+            for i in 0..n {
+                if self.inline[i] != t {
+                    self.inline[k] = self.inline[i];
+                    k += 1;
+                }
+            }
+            self.n = k as u8;
+            return;
+        }
         let rest: Vec<TriRef> = self.iter().filter(|&x| x != t).collect();
         if rest.len() == self.iter().count() {
             return;
@@ -444,9 +462,10 @@ impl Ground {
         }
         self.scratch.queried.insert(key, ());
         let mid = (a + b) * 0.5;
-        let mut found = Vec::new();
+        let mut found = std::mem::take(&mut self.scratch.found);
+        found.clear();
         self.grid.for_each(mid, mid, |t| found.push(t));
-        for t in found {
+        for &t in &found {
             let new = t.tri >= self.scratch.first_new[t.tile as usize];
             if new || self.scratch.known.contains(t.tile, t.tri) {
                 continue;
@@ -455,6 +474,7 @@ impl Ground {
                 self.add_known(t);
             }
         }
+        self.scratch.found = found;
     }
 
     /// Digs a crater of `radius` whose centre is `centre` (the blast point; only its
@@ -491,6 +511,12 @@ impl Ground {
         s.known_list.clear();
         s.edges.clear();
         s.queried.clear();
+        // About 20 triangles per (lip radius / edge target)² (the disc at the target and
+        // the graded ring around it): reserved so the maps do not rehash as they fill.
+        let expected = (20.0 * (outer / target).powi(2)).min(1.0e6) as usize;
+        s.edges.reserve(expected * 3 / 2);
+        s.known_list.reserve(expected);
+        s.weld.reserve(expected / 2);
 
         let before: Vec<(usize, usize)> = self
             .tiles
@@ -539,6 +565,8 @@ impl Ground {
         let clamp = profile.lip_clamp(r);
         let mut deltas: FxMap<u32, f64> = FxMap::default();
         let mut seen: FxMap<u64, ()> = FxMap::default();
+        deltas.reserve(expected / 2);
+        seen.reserve(expected / 2);
         let mut in_radius = vec![0usize; self.tiles.len()];
         let mut moved = vec![0usize; self.tiles.len()];
         let mut touched = vec![false; self.tiles.len()];
@@ -652,7 +680,8 @@ impl Ground {
     ) -> Vec<TriRef> {
         // Marks: (priority, key, ends).
         let mut marks: Vec<(f64, u64, DVec2, DVec2)> = Vec::with_capacity(active.len());
-        let mut marked: FxMap<u64, ()> = FxMap::default();
+        let mut marked = std::mem::take(&mut self.scratch.marked);
+        marked.clear();
         let outer = disc.max(1e-300);
         for &t in active {
             let p = self.tri_pos(t);
@@ -668,10 +697,13 @@ impl Ground {
             marks.push((priority, keys[i], a, b));
         }
         marks.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        self.scratch.marked = marked;
 
         // Accept marks within the budget; record which edges of which triangle split.
-        let mut masks: FxMap<TriRef, u8> = FxMap::default();
-        let mut pairs: FxMap<(u32, u32, u32), ()> = FxMap::default();
+        let mut masks = std::mem::take(&mut self.scratch.masks);
+        let mut pairs = std::mem::take(&mut self.scratch.pairs);
+        masks.clear();
+        pairs.clear();
         let mut pending = vec![0usize; self.tiles.len()];
         let mut cost: Vec<(u32, usize)> = Vec::new();
         let mut slots: Vec<(TriRef, usize, (u32, u32, u32))> = Vec::new();
@@ -722,9 +754,12 @@ impl Ground {
         }
 
         // Split.
-        let mut order: Vec<(TriRef, u8)> = masks.into_iter().collect();
+        let mut order: Vec<(TriRef, u8)> = masks.drain().collect();
         order.sort_unstable();
-        let mut mids: FxMap<(u32, u32, u32), u32> = FxMap::default();
+        self.scratch.masks = masks;
+        self.scratch.pairs = pairs;
+        let mut mids = std::mem::take(&mut self.scratch.mids);
+        mids.clear();
         let mut next = Vec::new();
         let mut children = std::mem::take(&mut self.scratch.children);
         for (t, mask) in order {
@@ -774,6 +809,7 @@ impl Ground {
             }
         }
         self.scratch.children = children;
+        self.scratch.mids = mids;
         next
     }
 

@@ -23,6 +23,19 @@ fn segment_distance_sq(p: DVec2, a: DVec2, b: DVec2) -> f64 {
 /// Whether the triangle (in the horizontal plane) meets the disc of radius `r` at `c`.
 pub(super) fn meets_disc(t: [DVec2; 3], c: DVec2, r: f64) -> bool {
     let r2 = r * r;
+    // Fast paths, with the answer of the full test: a corner in the disc (the segment
+    // test below finds it exactly, as the start of its segment), or a bounding box
+    // clearly out of it (the margin covers the rounding of the segment test's points).
+    if t.iter().any(|&p| (p - c).length_squared() <= r2) {
+        return true;
+    }
+    let (lo, hi) = bounds2(t);
+    let dx = (lo.x - c.x).max(c.x - hi.x).max(0.0);
+    let dy = (lo.y - c.y).max(c.y - hi.y).max(0.0);
+    let gap = dx * dx + dy * dy;
+    if gap > r2 * (1.0 + 1e-9) && gap.sqrt() > r + 1e-9 * (hi - lo).max_element() {
+        return false;
+    }
     let cross = |a: DVec2, b: DVec2| (b - a).perp_dot(c - a);
     let (s0, s1, s2) = (cross(t[0], t[1]), cross(t[1], t[2]), cross(t[2], t[0]));
     let inside = (s0 >= 0.0 && s1 >= 0.0 && s2 >= 0.0) || (s0 <= 0.0 && s1 <= 0.0 && s2 <= 0.0);

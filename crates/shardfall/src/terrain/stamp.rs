@@ -1,12 +1,19 @@
-//! Per-crater maps from `(tile, index)` to a `u32`, as dense per-tile arrays stamped with
-//! the crater's generation: a look-up is an array read, and starting a new crater is one
-//! increment (no clearing), whatever the size of the previous one.
+//! Per-crater maps from `(tile, index)` to a `u32`, as per-tile arrays stamped with the
+//! crater's generation: a look-up is two array reads, and starting a new crater is one
+//! increment (no clearing), whatever the size of the previous one. The arrays come in
+//! chunks allocated when first written, so a crater pays only for the index ranges it
+//! touches, not for the tile's size.
+
+/// Entries per chunk.
+const CHUNK: usize = 1024;
+
+type Chunk = Box<[(u32, u32)]>;
 
 #[derive(Default, Clone)]
 pub(super) struct Stamped {
     generation: u32,
-    /// Per tile, per index: (generation written, value).
-    slots: Vec<Vec<(u32, u32)>>,
+    /// Per tile, per chunk of indices: (generation written, value).
+    slots: Vec<Vec<Option<Chunk>>>,
 }
 
 impl Stamped {
@@ -14,16 +21,16 @@ impl Stamped {
     pub fn clear(&mut self) {
         self.generation = self.generation.wrapping_add(1);
         if self.generation == 0 {
-            for s in &mut self.slots {
-                s.clear();
-            }
+            self.slots.clear();
             self.generation = 1;
         }
     }
 
     /// The value at `(tile, i)` since the last [`clear`](Self::clear).
     pub fn get(&self, tile: u32, i: u32) -> Option<u32> {
-        let e = *self.slots.get(tile as usize)?.get(i as usize)?;
+        let i = i as usize;
+        let chunk = self.slots.get(tile as usize)?.get(i / CHUNK)?.as_ref()?;
+        let e = chunk[i % CHUNK];
         (e.0 == self.generation).then_some(e.1)
     }
 
@@ -39,10 +46,11 @@ impl Stamped {
             self.slots.resize_with(t + 1, Vec::new);
         }
         let s = &mut self.slots[t];
-        if s.len() <= i {
-            s.resize((i + 1).next_power_of_two(), (0, 0));
+        if s.len() <= i / CHUNK {
+            s.resize_with(i / CHUNK + 1, || None);
         }
-        s[i] = (self.generation, value);
+        let chunk = s[i / CHUNK].get_or_insert_with(|| vec![(0, 0); CHUNK].into_boxed_slice());
+        chunk[i % CHUNK] = (self.generation, value);
     }
 }
 
@@ -57,9 +65,12 @@ mod tests {
         assert_eq!(s.get(0, 5), None);
         s.insert(2, 7, 11);
         s.insert(0, 0, 3);
+        s.insert(2, 5000, 9);
         assert_eq!(s.get(2, 7), Some(11));
         assert_eq!(s.get(0, 0), Some(3));
+        assert_eq!(s.get(2, 5000), Some(9));
         assert!(!s.contains(2, 6) && !s.contains(1, 0) && !s.contains(2, 1 << 20));
+        assert!(!s.contains(2, 3000) && !s.contains(2, 5001));
         s.clear();
         assert_eq!(s.get(2, 7), None);
         s.insert(2, 7, 4);

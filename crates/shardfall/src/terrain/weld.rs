@@ -72,6 +72,13 @@ impl Weld {
         None
     }
 
+    /// Room for `n` more points without rehashing.
+    pub fn reserve(&mut self, n: usize) {
+        self.heads.reserve(n);
+        self.next.reserve(n);
+        self.reps.reserve(n);
+    }
+
     /// The id of `p`: an earlier point within `tol`, else a new id.
     pub fn id(&mut self, p: DVec3) -> u32 {
         let (cell, frac) = self.cell(p);
