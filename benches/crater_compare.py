@@ -16,14 +16,14 @@ but at least 3, for a baseline whose runs pass --max-seconds), excluding file I/
             (a user would not refine tiles the crater misses). When the budget stops it
             first, the crater is not resolved: see `paper_in_radius`.
   shardfall the `crater_timing` example (release): `prepare` (validation and spatial grid),
-            `crater` (refinement, displacement, normals) and `total` = both; the same
-            median rule.
+            `crater` (refinement, displacement, normals) and `total` = both (per run, then
+            the median), medians of --shardfall-runs runs.
 
 Every row also gives the vertices after the crater and the vertices within the radius
 (trimesh's subdivide_to_size does not merge the vertices it makes, so its counts include
 copies along subdivided edges).
 
-Usage: benches/.venv/bin/python benches/crater_compare.py [--runs N] [--max-seconds S]
+Usage: benches/.venv/bin/python benches/crater_compare.py [--runs N] [--max-seconds S] [--shardfall-runs N]
        [--data DIR] [--timing PATH-TO-crater_timing] [--out RESULTS.json] [--only CASE,...]
 """
 
@@ -165,6 +165,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=9)
     ap.add_argument("--max-seconds", type=float, default=60.0)
+    ap.add_argument("--shardfall-runs", type=int, default=51,
+                    help="runs of crater_timing (cheap; more runs steady the median on a noisy machine)")
     ap.add_argument("--only", default=None, help="comma-separated case names")
     ap.add_argument("--data", default=os.environ.get("SHARDFALL_DATA", str(ROOT.parent / "shared" / "data")))
     ap.add_argument("--timing", default=None, help="crater_timing binary (built if absent)")
@@ -190,7 +192,7 @@ def main():
             lambda: trimesh_crater(meshes, centre, r), a.runs, a.max_seconds)
         t_paper, n_paper, (in_paper, after_paper) = timed(
             lambda: paper_crater(meshes, centre, r, budget), a.runs, a.max_seconds)
-        cmd = [timing, str(path), ",".join(map(str, centre)), str(r), str(a.runs), str(budget)]
+        cmd = [timing, str(path), ",".join(map(str, centre)), str(r), str(a.shardfall_runs), str(budget)]
         if box is not None:
             cmd.append(",".join(map(str, box)))
         out = subprocess.run(cmd, capture_output=True, text=True, check=True)
