@@ -434,11 +434,34 @@ impl Ground {
         }
     }
 
-    fn unindex_edges(&mut self, t: TriRef) {
-        for key in self.tri_keys(t) {
-            if let Some(list) = self.scratch.edges.get_mut(&key) {
-                list.remove(t);
+    /// Moves slot `t` in the edge lists from the edges `old` to its current edges.
+    fn reindex_edges(&mut self, t: TriRef, old: [u64; 3]) {
+        let w = self.tri_weld(t);
+        let new = [0, 1, 2].map(|i| edge_key(w[i], w[(i + 1) % 3]));
+        let distinct = |k: [u64; 3]| k[0] != k[1] && k[1] != k[2] && k[0] != k[2];
+        // A welded-away edge (both ends one weld id) has key `edge_key(a, a)`, never
+        // indexed; with repeated or such keys, fall back to removing and re-adding.
+        let proper = |k: [u64; 3]| k.iter().all(|&k| k >> 32 != k & 0xffff_ffff);
+        if distinct(old) && distinct(new) && proper(old) && proper(new) {
+            for key in old {
+                if !new.contains(&key) {
+                    if let Some(list) = self.scratch.edges.get_mut(&key) {
+                        list.remove(t);
+                    }
+                }
             }
+            for key in new {
+                if !old.contains(&key) {
+                    self.scratch.edges.entry(key).or_default().push(t);
+                }
+            }
+        } else {
+            for key in old {
+                if let Some(list) = self.scratch.edges.get_mut(&key) {
+                    list.remove(t);
+                }
+            }
+            self.index_edges(t);
         }
     }
 
@@ -763,7 +786,9 @@ impl Ground {
         let mut next = Vec::new();
         let mut children = std::mem::take(&mut self.scratch.children);
         for (t, mask) in order {
-            self.unindex_edges(t);
+            // The parent's edges; child 0 takes over its slot, and the edge lists of the
+            // edges the two share are left alone (the lists' order does not matter).
+            let old = self.tri_keys(t);
             let v = self.corners(t);
             let mut mid = [None; 3];
             for (j, slot) in mid.iter_mut().enumerate() {
@@ -788,7 +813,7 @@ impl Ground {
             for (k, &child) in children.iter().enumerate() {
                 let r = if k == 0 {
                     self.tiles[t.tile as usize].mesh.indices[t.tri as usize] = child;
-                    self.index_edges(t);
+                    self.reindex_edges(t, old);
                     t
                 } else {
                     let m = &mut self.tiles[t.tile as usize].mesh;
