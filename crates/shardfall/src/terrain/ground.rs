@@ -207,13 +207,16 @@ pub struct Ground {
     scratch: Scratch,
 }
 
-/// The known triangles having one welded edge: two on a manifold edge, four across a
-/// tile seam; kept inline up to four.
+/// The known triangles having one welded edge: two on a manifold edge (or across a tile
+/// seam), kept inline up to three; more (non-manifold edges) go to a boxed overflow, so
+/// an entry of the edge map stays at 48 bytes.
 #[derive(Clone, Default)]
 struct EdgeTris {
     n: u8,
-    inline: [TriRef; 4],
-    more: Vec<TriRef>,
+    inline: [TriRef; 3],
+    // Boxed on purpose: a thin pointer keeps the common (inline) entry small.
+    #[allow(clippy::box_collection)]
+    more: Option<Box<Vec<TriRef>>>,
 }
 
 impl EdgeTris {
@@ -222,13 +225,13 @@ impl EdgeTris {
             self.inline[usize::from(self.n)] = t;
             self.n += 1;
         } else {
-            self.more.push(t);
+            self.more.get_or_insert_with(Box::default).push(t);
         }
     }
 
     /// Removes every occurrence of `t`, keeping the order of the others.
     fn remove(&mut self, t: TriRef) {
-        if self.more.is_empty() {
+        if self.more.is_none() {
             let n = usize::from(self.n);
             let mut k = 0;
             for i in 0..n {
@@ -253,7 +256,7 @@ impl EdgeTris {
     fn iter(&self) -> impl Iterator<Item = TriRef> + '_ {
         self.inline[..usize::from(self.n)]
             .iter()
-            .chain(&self.more)
+            .chain(self.more.iter().flat_map(|m| m.iter()))
             .copied()
     }
 }
