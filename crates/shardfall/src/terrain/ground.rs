@@ -21,13 +21,17 @@ use glam::{DVec2, DVec3, Vec3};
 
 use super::grid::{Grid, TriRef};
 use super::refine::{self, bounds2, longest_edge, meets_disc};
+use super::stamp::Stamped;
 use super::weld::Weld;
 use super::{CraterError, CraterOptions, UpAxis, MAX_RADIUS};
 use crate::clip::FxMap;
 use crate::mesh::{Mesh, MeshError};
 
 /// One ground mesh and its crater state.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Cloning keeps the spare capacity [`Ground::new`] reserved, so a clone's first crater
+/// does not reallocate the buffers either.
+#[derive(Debug, PartialEq)]
 pub struct GroundTile {
     /// The mesh, in world coordinates.
     pub mesh: Mesh,
@@ -50,7 +54,45 @@ impl GroundTile {
     pub fn with_displacement(mesh: Mesh, displacement: Vec<f64>) -> Self {
         GroundTile { mesh, displacement }
     }
+
+    /// Room for `vertices` more vertices and `triangles` more triangles in every buffer
+    /// refinement grows.
+    fn reserve(&mut self, vertices: usize, triangles: usize) {
+        let m = &mut self.mesh;
+        m.positions.reserve(vertices);
+        if let Some(n) = &mut m.normals {
+            n.reserve(vertices);
+        }
+        if let Some(uv) = &mut m.uvs {
+            uv.reserve(vertices);
+        }
+        self.displacement.reserve(vertices);
+        m.indices.reserve(triangles);
+        m.surfaces.reserve(triangles);
+    }
 }
+
+impl Clone for GroundTile {
+    fn clone(&self) -> Self {
+        let mut t = GroundTile {
+            mesh: self.mesh.clone(),
+            displacement: self.displacement.clone(),
+        };
+        let m = &self.mesh;
+        t.reserve(
+            m.positions.capacity() - m.positions.len(),
+            m.indices.capacity() - m.indices.len(),
+        );
+        t
+    }
+}
+
+/// Vertices (and twice as many triangles) of spare capacity [`Ground::new`] gives every
+/// tile (at most its own size) on top of a sixteenth of its size: a crater of the default
+/// refinement adds about a hundred vertices per metre of radius, and a tile's first
+/// crater would otherwise copy all its buffers (milliseconds on a 100k-vertex tile) to
+/// grow them.
+const HEADROOM: usize = 4096;
 
 /// How the ground is prepared.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -132,16 +174,22 @@ pub struct CraterOutcome {
 #[derive(Default, Clone)]
 struct Scratch {
     weld: Weld,
-    /// `(tile << 32) | vertex` → weld id.
-    vweld: FxMap<u64, u32>,
+    /// `(tile, vertex)` → weld id.
+    vweld: Stamped,
     /// Triangles looked at by this crater, with their index in `known_list`.
-    known: FxMap<TriRef, u32>,
+    known: Stamped,
     known_list: Vec<TriRef>,
     /// Welded edge → the known triangles that have it.
-    edges: FxMap<u64, Vec<TriRef>>,
+    edges: FxMap<u64, EdgeTris>,
     /// Edges whose triangles were all found by a grid query.
     queried: FxMap<u64, ()>,
     children: Vec<[u32; 3]>,
+    /// Per-round working sets, kept for their capacity.
+    marked: FxMap<u64, ()>,
+    masks: FxMap<TriRef, u8>,
+    pairs: FxMap<(u32, u32, u32), ()>,
+    mids: FxMap<(u32, u32, u32), u32>,
+    found: Vec<TriRef>,
     /// Triangles per tile when the crater began: later ones are this crater's, all known.
     first_new: Vec<u32>,
 }
@@ -157,6 +205,60 @@ pub struct Ground {
     tol: f64,
     grid: Grid,
     scratch: Scratch,
+}
+
+/// The known triangles having one welded edge: two on a manifold edge (or across a tile
+/// seam), kept inline up to three; more (non-manifold edges) go to a boxed overflow, so
+/// an entry of the edge map stays at 48 bytes.
+#[derive(Clone, Default)]
+struct EdgeTris {
+    n: u8,
+    inline: [TriRef; 3],
+    // Boxed on purpose: a thin pointer keeps the common (inline) entry small.
+    #[allow(clippy::box_collection)]
+    more: Option<Box<Vec<TriRef>>>,
+}
+
+impl EdgeTris {
+    fn push(&mut self, t: TriRef) {
+        if usize::from(self.n) < self.inline.len() {
+            self.inline[usize::from(self.n)] = t;
+            self.n += 1;
+        } else {
+            self.more.get_or_insert_with(Box::default).push(t);
+        }
+    }
+
+    /// Removes every occurrence of `t`, keeping the order of the others.
+    fn remove(&mut self, t: TriRef) {
+        if self.more.is_none() {
+            let n = usize::from(self.n);
+            let mut k = 0;
+            for i in 0..n {
+                if self.inline[i] != t {
+                    self.inline[k] = self.inline[i];
+                    k += 1;
+                }
+            }
+            self.n = k as u8;
+            return;
+        }
+        let rest: Vec<TriRef> = self.iter().filter(|&x| x != t).collect();
+        if rest.len() == self.iter().count() {
+            return;
+        }
+        *self = EdgeTris::default();
+        for x in rest {
+            self.push(x);
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = TriRef> + '_ {
+        self.inline[..usize::from(self.n)]
+            .iter()
+            .chain(self.more.iter().flat_map(|m| m.iter()))
+            .copied()
+    }
 }
 
 const MAX_ROUNDS: usize = 400;
@@ -179,7 +281,7 @@ impl Ground {
     /// for unusable buffers, [`CraterError::InvalidDisplacement`] for a state of the wrong
     /// length or with non-finite values, [`CraterError::InvalidOption`] for a bad weld
     /// tolerance.
-    pub fn new(tiles: Vec<GroundTile>, options: &GroundOptions) -> Result<Ground, CraterError> {
+    pub fn new(mut tiles: Vec<GroundTile>, options: &GroundOptions) -> Result<Ground, CraterError> {
         if tiles.is_empty() {
             return Err(CraterError::EmptyMesh { tile: 0 });
         }
@@ -223,24 +325,26 @@ impl Ground {
             }
             None => ((hi3 - lo3).length() * 1e-7).max(1e-12),
         };
-        let mut boxes = Vec::new();
+        for t in &mut tiles {
+            let (v, f) = (t.mesh.positions.len(), t.mesh.indices.len());
+            t.reserve(HEADROOM.min(v) + v / 16, (2 * HEADROOM).min(f) + f / 16);
+        }
         let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
-        for (ti, t) in tiles.iter().enumerate() {
+        for t in &tiles {
             let m = &t.mesh;
-            boxes.reserve(m.indices.len());
-            for (k, tri) in m.indices.iter().enumerate() {
-                let p = tri.map(|i| up.horizontal(m.positions[i as usize]));
-                let (a, b) = bounds2(p);
-                lo = lo.min(a);
-                hi = hi.max(b);
-                let r = TriRef {
-                    tile: ti as u32,
-                    tri: k as u32,
-                };
-                boxes.push((r, a, b));
+            for tri in &m.indices {
+                for &i in tri {
+                    let p = up.horizontal(m.positions[i as usize]);
+                    lo = lo.min(p);
+                    hi = hi.max(p);
+                }
             }
         }
-        let grid = Grid::build(lo, hi, &boxes);
+        let counts: Vec<usize> = tiles.iter().map(|t| t.mesh.indices.len()).collect();
+        let grid = Grid::build(lo, hi, &counts, |tile, k| {
+            let m = &tiles[tile].mesh;
+            m.indices[k].map(|i| up.horizontal(m.positions[i as usize]))
+        });
         Ok(Ground {
             tiles,
             up,
@@ -300,13 +404,12 @@ impl Ground {
     }
 
     fn weld_of(&mut self, tile: u32, v: u32) -> u32 {
-        let key = vkey(tile, v);
-        if let Some(&w) = self.scratch.vweld.get(&key) {
+        if let Some(w) = self.scratch.vweld.get(tile, v) {
             return w;
         }
         let p = self.tiles[tile as usize].mesh.positions[v as usize];
         let w = self.scratch.weld.id(p);
-        self.scratch.vweld.insert(key, w);
+        self.scratch.vweld.insert(tile, v, w);
         w
     }
 
@@ -334,20 +437,43 @@ impl Ground {
         }
     }
 
-    fn unindex_edges(&mut self, t: TriRef) {
-        for key in self.tri_keys(t) {
-            if let Some(list) = self.scratch.edges.get_mut(&key) {
-                list.retain(|&x| x != t);
+    /// Moves slot `t` in the edge lists from the edges `old` to its current edges.
+    fn reindex_edges(&mut self, t: TriRef, old: [u64; 3]) {
+        let w = self.tri_weld(t);
+        let new = [0, 1, 2].map(|i| edge_key(w[i], w[(i + 1) % 3]));
+        let distinct = |k: [u64; 3]| k[0] != k[1] && k[1] != k[2] && k[0] != k[2];
+        // A welded-away edge (both ends one weld id) has key `edge_key(a, a)`, never
+        // indexed; with repeated or such keys, fall back to removing and re-adding.
+        let proper = |k: [u64; 3]| k.iter().all(|&k| k >> 32 != k & 0xffff_ffff);
+        if distinct(old) && distinct(new) && proper(old) && proper(new) {
+            for key in old {
+                if !new.contains(&key) {
+                    if let Some(list) = self.scratch.edges.get_mut(&key) {
+                        list.remove(t);
+                    }
+                }
             }
+            for key in new {
+                if !old.contains(&key) {
+                    self.scratch.edges.entry(key).or_default().push(t);
+                }
+            }
+        } else {
+            for key in old {
+                if let Some(list) = self.scratch.edges.get_mut(&key) {
+                    list.remove(t);
+                }
+            }
+            self.index_edges(t);
         }
     }
 
     fn add_known(&mut self, t: TriRef) {
-        if self.scratch.known.contains_key(&t) {
+        if self.scratch.known.contains(t.tile, t.tri) {
             return;
         }
         let n = self.scratch.known_list.len() as u32;
-        self.scratch.known.insert(t, n);
+        self.scratch.known.insert(t.tile, t.tri, n);
         self.scratch.known_list.push(t);
         self.index_edges(t);
     }
@@ -362,17 +488,19 @@ impl Ground {
         }
         self.scratch.queried.insert(key, ());
         let mid = (a + b) * 0.5;
-        let mut found = Vec::new();
+        let mut found = std::mem::take(&mut self.scratch.found);
+        found.clear();
         self.grid.for_each(mid, mid, |t| found.push(t));
-        for t in found {
+        for &t in &found {
             let new = t.tri >= self.scratch.first_new[t.tile as usize];
-            if new || self.scratch.known.contains_key(&t) {
+            if new || self.scratch.known.contains(t.tile, t.tri) {
                 continue;
             }
             if self.tri_keys(t).contains(&key) {
                 self.add_known(t);
             }
         }
+        self.scratch.found = found;
     }
 
     /// Digs a crater of `radius` whose centre is `centre` (the blast point; only its
@@ -409,6 +537,12 @@ impl Ground {
         s.known_list.clear();
         s.edges.clear();
         s.queried.clear();
+        // About 20 triangles per (lip radius / edge target)² (the disc at the target and
+        // the graded ring around it): reserved so the maps do not rehash as they fill.
+        let expected = (20.0 * (outer / target).powi(2)).min(1.0e6) as usize;
+        s.edges.reserve(expected * 3 / 2);
+        s.known_list.reserve(expected);
+        s.weld.reserve(expected / 2);
 
         let before: Vec<(usize, usize)> = self
             .tiles
@@ -457,6 +591,8 @@ impl Ground {
         let clamp = profile.lip_clamp(r);
         let mut deltas: FxMap<u32, f64> = FxMap::default();
         let mut seen: FxMap<u64, ()> = FxMap::default();
+        deltas.reserve(expected / 2);
+        seen.reserve(expected / 2);
         let mut in_radius = vec![0usize; self.tiles.len()];
         let mut moved = vec![0usize; self.tiles.len()];
         let mut touched = vec![false; self.tiles.len()];
@@ -570,7 +706,8 @@ impl Ground {
     ) -> Vec<TriRef> {
         // Marks: (priority, key, ends).
         let mut marks: Vec<(f64, u64, DVec2, DVec2)> = Vec::with_capacity(active.len());
-        let mut marked: FxMap<u64, ()> = FxMap::default();
+        let mut marked = std::mem::take(&mut self.scratch.marked);
+        marked.clear();
         let outer = disc.max(1e-300);
         for &t in active {
             let p = self.tri_pos(t);
@@ -586,16 +723,20 @@ impl Ground {
             marks.push((priority, keys[i], a, b));
         }
         marks.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        self.scratch.marked = marked;
 
         // Accept marks within the budget; record which edges of which triangle split.
-        let mut masks: FxMap<TriRef, u8> = FxMap::default();
-        let mut pairs: FxMap<(u32, u32, u32), ()> = FxMap::default();
+        let mut masks = std::mem::take(&mut self.scratch.masks);
+        let mut pairs = std::mem::take(&mut self.scratch.pairs);
+        masks.clear();
+        pairs.clear();
         let mut pending = vec![0usize; self.tiles.len()];
         let mut cost: Vec<(u32, usize)> = Vec::new();
         let mut slots: Vec<(TriRef, usize, (u32, u32, u32))> = Vec::new();
         for &(_, key, a, b) in &marks {
             self.complete_edge(key, a, b, square);
             let tris = self.scratch.edges.get(&key).cloned().unwrap_or_default();
+            let tris = tris.iter();
             cost.clear();
             slots.clear();
             for t in tris {
@@ -639,13 +780,18 @@ impl Ground {
         }
 
         // Split.
-        let mut order: Vec<(TriRef, u8)> = masks.into_iter().collect();
+        let mut order: Vec<(TriRef, u8)> = masks.drain().collect();
         order.sort_unstable();
-        let mut mids: FxMap<(u32, u32, u32), u32> = FxMap::default();
+        self.scratch.masks = masks;
+        self.scratch.pairs = pairs;
+        let mut mids = std::mem::take(&mut self.scratch.mids);
+        mids.clear();
         let mut next = Vec::new();
         let mut children = std::mem::take(&mut self.scratch.children);
         for (t, mask) in order {
-            self.unindex_edges(t);
+            // The parent's edges; child 0 takes over its slot, and the edge lists of the
+            // edges the two share are left alone (the lists' order does not matter).
+            let old = self.tri_keys(t);
             let v = self.corners(t);
             let mut mid = [None; 3];
             for (j, slot) in mid.iter_mut().enumerate() {
@@ -670,7 +816,7 @@ impl Ground {
             for (k, &child) in children.iter().enumerate() {
                 let r = if k == 0 {
                     self.tiles[t.tile as usize].mesh.indices[t.tri as usize] = child;
-                    self.index_edges(t);
+                    self.reindex_edges(t, old);
                     t
                 } else {
                     let m = &mut self.tiles[t.tile as usize].mesh;
@@ -691,6 +837,7 @@ impl Ground {
             }
         }
         self.scratch.children = children;
+        self.scratch.mids = mids;
         next
     }
 
@@ -713,7 +860,7 @@ impl Ground {
         t.displacement
             .push((t.displacement[a] + t.displacement[b]) * 0.5);
         let w = self.scratch.weld.id(p);
-        self.scratch.vweld.insert(vkey(tile, i), w);
+        self.scratch.vweld.insert(tile, i, w);
         i
     }
 
@@ -768,7 +915,7 @@ impl Ground {
             found.sort_unstable();
             found.dedup();
             for t in found {
-                if self.scratch.known.contains_key(&t) {
+                if self.scratch.known.contains(t.tile, t.tri) {
                     continue;
                 }
                 let tw = self.tri_weld(t);
