@@ -63,6 +63,9 @@ pub struct FractureArgs {
     /// Do not repair: solid objects must then be closed.
     #[arg(long)]
     no_repair: bool,
+    /// Print per object the path taken, the repair summary and the parts.
+    #[arg(long)]
+    text: bool,
     /// Where to write the fragments and the untouched nodes (.glb).
     #[arg(long)]
     out: PathBuf,
@@ -214,6 +217,29 @@ fn object_options(
     Ok(options)
 }
 
+/// The `--text` lines of one object.
+fn print_object(r: &shardfall::object::ObjectReport, fragments: usize) {
+    println!(
+        "{}: {} mode, path {:?}, {fragments} fragments, volume {:.6e}{}",
+        r.object,
+        r.mode.name(),
+        r.path,
+        r.fragment_volume,
+        r.thickness
+            .map_or(String::new(), |t| format!(", thickness {t:.4} m"))
+    );
+    if let Some(repair) = &r.repair {
+        print!("{repair}");
+    }
+    let p = &r.parts;
+    if r.path == shardfall::object::Path::Parts {
+        println!(
+            "  parts: {} closed, {} refilled, {} enclosed by winding number, {} plates; fallbacks: {} winding closures, {} per-triangle prisms; {} empty, {} dropped, {} open fragments dropped",
+            p.closed, p.refilled, p.enclosed, p.plates, p.closure_fallbacks, p.prism_fallbacks, p.empty, p.parts_dropped, p.open_fragments_dropped
+        );
+    }
+}
+
 /// Runs the subcommand.
 pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
     let start = Instant::now();
@@ -291,6 +317,9 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
             &options,
         )
         .with_context(|| format!("cannot fracture {}", a.input.display()))?;
+        if a.text {
+            steps.suspend(|| print_object(&r.report, r.set.fragments.len()));
+        }
         let first = all.fragments.len();
         out.extend(fragment_nodes(
             &r.set,

@@ -40,6 +40,11 @@ impl Steps {
         self.bar.set_message(text);
     }
 
+    /// Runs `f` (which prints) with the spinner hidden, so lines do not mix with it.
+    pub fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        self.bar.suspend(f)
+    }
+
     /// Clears the spinner.
     pub fn finish(&self) {
         self.bar.finish_and_clear();
