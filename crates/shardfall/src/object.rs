@@ -397,7 +397,8 @@ impl Run<'_> {
     /// Fractures `mesh` and checks the fragments. `certified`: the mesh is known closed
     /// and manifold by position (repair's own check of edges and vertex fans, or the
     /// isosurface by construction), so with no cap failure the core fracture's guarantee
-    /// holds and the per-fragment check is skipped. `Err` only for the cutter's refusals
+    /// holds and the per-fragment check is reduced to positive volumes (a nearly flat
+    /// piece can come out inside out). `Err` only for the cutter's refusals
     /// that no other path can fix.
     fn attempt(
         &mut self,
@@ -423,8 +424,13 @@ impl Run<'_> {
             }
         };
         let t = Instant::now();
+        let positive = |f: &Fragment| f.mass.volume.is_finite() && f.mass.volume > 0.0;
         let ok = self.fracturer.last_stats().cap_failures == 0
-            && (certified || set.fragments.iter().all(is_sound));
+            && if certified {
+                set.fragments.iter().all(positive)
+            } else {
+                set.fragments.iter().all(is_sound)
+            };
         self.timings.check += ms(t);
         if ok {
             Ok(Attempt::Closed(set, mesh.signed_volume()))
