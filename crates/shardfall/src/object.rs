@@ -5,10 +5,7 @@
 //! objects rarely are one, so [`fracture_object`] goes down a ladder of paths and takes
 //! the first that gives closed fragments. Every fragment it returns has been checked
 //! (closed, consistently oriented, one fan per vertex, no repeated reversed triangle,
-//! positive finite volume), or was cut without a cap failure from a surface certified
-//! closed and manifold by position (repair's own check, or the isosurface by
-//! construction), for which the core fracture guarantees as much; a fragment that is
-//! not is never returned.
+//! positive finite volume); one that is not is never returned.
 //!
 //! **Solid mode** (the paper's: the object is filled):
 //! 1. *Direct*: the input as it is. For closed input this is exactly
@@ -394,18 +391,11 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
-    /// Fractures `mesh` and checks the fragments. `certified`: the mesh is known closed
-    /// and manifold by position (repair's own check of edges and vertex fans, or the
-    /// isosurface by construction), so with no cap failure the core fracture's guarantee
-    /// holds and the per-fragment check is reduced to positive volumes (a nearly flat
-    /// piece can come out inside out). `Err` only for the cutter's refusals
+    /// Fractures `mesh` and checks every fragment independently of the cutter (a
+    /// surface repair calls closed can still touch or cross itself geometrically, and
+    /// then the cutter's guarantee does not hold). `Err` only for the cutter's refusals
     /// that no other path can fix.
-    fn attempt(
-        &mut self,
-        object: &str,
-        mesh: &Mesh,
-        certified: bool,
-    ) -> Result<Attempt, ObjectError> {
+    fn attempt(&mut self, object: &str, mesh: &Mesh) -> Result<Attempt, ObjectError> {
         let t = Instant::now();
         let result =
             self.fracturer
@@ -424,13 +414,8 @@ impl Run<'_> {
             }
         };
         let t = Instant::now();
-        let positive = |f: &Fragment| f.mass.volume.is_finite() && f.mass.volume > 0.0;
-        let ok = self.fracturer.last_stats().cap_failures == 0
-            && if certified {
-                set.fragments.iter().all(positive)
-            } else {
-                set.fragments.iter().all(is_sound)
-            };
+        let ok =
+            self.fracturer.last_stats().cap_failures == 0 && set.fragments.iter().all(is_sound);
         self.timings.check += ms(t);
         if ok {
             Ok(Attempt::Closed(set, mesh.signed_volume()))
@@ -524,9 +509,7 @@ impl Run<'_> {
         // The cutter's test of closedness (by position, on its grid) decides: repair's
         // own `closed_after` also asks one fan per vertex, which cutting does not need.
         if repaired.report.boundary_edges_after == 0 && !repaired.report.unchanged {
-            if let Attempt::Closed(set, volume) =
-                self.attempt(object, &repaired.mesh, repaired.report.closed_after)?
-            {
+            if let Attempt::Closed(set, volume) = self.attempt(object, &repaired.mesh)? {
                 report.path = Path::Repaired;
                 report.solid_volume = volume;
                 return Ok(set);
@@ -549,7 +532,7 @@ impl Run<'_> {
                 continue;
             }
             if Topology::new(&comp).closed_analysis().is_some() {
-                if let Attempt::Closed(set, v) = self.attempt(object, &comp, false)? {
+                if let Attempt::Closed(set, v) = self.attempt(object, &comp)? {
                     self.parts.closed += 1;
                     out.add(set, v, &mut self.parts);
                     continue;
@@ -579,9 +562,7 @@ impl Run<'_> {
                 self.timings.repair += ms(t);
                 if let Ok(r) = refilled {
                     if r.report.boundary_edges_after == 0 {
-                        if let Attempt::Closed(set, v) =
-                            self.attempt(object, &r.mesh, r.report.closed_after)?
-                        {
+                        if let Attempt::Closed(set, v) = self.attempt(object, &r.mesh)? {
                             self.parts.refilled += 1;
                             out.add(set, v, &mut self.parts);
                             continue;
@@ -620,7 +601,7 @@ impl Run<'_> {
         self.timings.shell += ms(t);
         match thick {
             Ok(thick) => {
-                if let Attempt::Closed(set, v) = self.attempt(object, &thick, false)? {
+                if let Attempt::Closed(set, v) = self.attempt(object, &thick)? {
                     report.path = Path::Shell;
                     report.solid_volume = v;
                     return Ok(set);
@@ -661,7 +642,7 @@ impl Run<'_> {
         let thick = thicken(comp, thickness, &opts);
         self.timings.shell += ms(t);
         if let Ok(thick) = thick {
-            if let Attempt::Closed(set, v) = self.attempt(object, &thick, false)? {
+            if let Attempt::Closed(set, v) = self.attempt(object, &thick)? {
                 if side == ShellSide::Inward && self.options.mode == Mode::Shell {
                     self.parts.closed += 1;
                 } else {
@@ -680,7 +661,7 @@ impl Run<'_> {
             let prism = thicken(&tri, thickness, &opts);
             self.timings.shell += ms(s);
             let Ok(prism) = prism else { continue };
-            match self.attempt(object, &prism, false)? {
+            match self.attempt(object, &prism)? {
                 Attempt::Closed(set, v) => {
                     any = true;
                     out.add(set, v, &mut self.parts);
@@ -757,7 +738,7 @@ impl Run<'_> {
             return Ok(None);
         };
 
-        match self.attempt(object, &surface, true)? {
+        match self.attempt(object, &surface)? {
             Attempt::Closed(set, v) => Ok(Some((set, v))),
             Attempt::Open => Ok(None),
         }
