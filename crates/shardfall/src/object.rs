@@ -397,9 +397,11 @@ impl Run<'_> {
     /// that no other path can fix.
     fn attempt(&mut self, object: &str, mesh: &Mesh) -> Result<Attempt, ObjectError> {
         let t = Instant::now();
+        self.fracturer.quiet_not_closed = true;
         let result =
             self.fracturer
                 .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
+        self.fracturer.quiet_not_closed = false;
         self.timings.fracture += ms(t);
         let set = match result {
             Ok(set) => set,
@@ -467,11 +469,14 @@ impl Run<'_> {
         mesh: &Mesh,
         report: &mut ObjectReport,
     ) -> Result<FragmentSet, ObjectError> {
-        // 1. Direct.
+        // 1. Direct. When repair follows a refusal, the refusal's edge report is not
+        // needed.
         let t = Instant::now();
+        self.fracturer.quiet_not_closed = self.options.repair;
         let direct =
             self.fracturer
                 .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
+        self.fracturer.quiet_not_closed = false;
         self.timings.fracture += ms(t);
         match direct {
             Ok(set) => {
@@ -805,10 +810,21 @@ fn is_sound(f: &Fragment) -> bool {
     }
     let topo = Topology::new(&f.mesh);
     let counts = crate::repair::check::check(&topo.triangles, None, topo.welded_positions.len());
-    counts.global.is_closed()
-        && topo
-            .closed_analysis()
-            .is_some_and(|a| a.reversed_pairs.is_empty())
+    if !counts.global.is_closed() {
+        return false;
+    }
+    // Two triangles on the same three corners (a reversed pair passes the edge counts).
+    let mut sets: Vec<[u32; 3]> = topo
+        .triangles
+        .iter()
+        .map(|t| {
+            let mut s = *t;
+            s.sort_unstable();
+            s
+        })
+        .collect();
+    sets.sort_unstable();
+    sets.windows(2).all(|w| w[0] != w[1])
 }
 
 /// Fragment sets of several parts, concatenated.

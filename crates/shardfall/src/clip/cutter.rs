@@ -124,6 +124,9 @@ pub enum FractureError {
 pub struct Fracturer {
     stats: FractureStats,
     complex: Option<std::sync::Arc<Complex>>,
+    /// Skip the edge report of a `NotClosed` error (its counts are then zero): callers
+    /// that only test closedness on the way to repairing (`object`) do not pay for it.
+    pub(crate) quiet_not_closed: bool,
 }
 
 impl std::fmt::Debug for Fracturer {
@@ -194,6 +197,13 @@ impl Fracturer {
         let (grid, topo) = weld_on_grid(mesh, placement)?;
         // The one-pass test; the full report (slower) only to explain a failure.
         let Some(analysis) = topo.closed_analysis() else {
+            if self.quiet_not_closed {
+                return Err(FractureError::NotClosed {
+                    boundary_edges: 0,
+                    non_manifold_edges: 0,
+                    inconsistent_edges: 0,
+                });
+            }
             let report = topo.edge_report();
             return Err(FractureError::NotClosed {
                 boundary_edges: report.boundary_edges,
