@@ -21,7 +21,7 @@ use glam::{DVec2, DVec3, Vec3};
 
 use super::grid::{Grid, TriRef};
 use super::refine::{self, bounds2, longest_edge, meets_disc};
-use super::stamp::Stamped;
+use super::stamp::{DenseSet, Stamped};
 use super::weld::Weld;
 use super::{CraterError, CraterOptions, UpAxis, MAX_RADIUS};
 use crate::clip::FxMap;
@@ -186,12 +186,28 @@ struct Scratch {
     children: Vec<[u32; 3]>,
     /// Per-round working sets, kept for their capacity.
     marked: FxMap<u64, ()>,
-    masks: FxMap<TriRef, u8>,
     pairs: FxMap<(u32, u32, u32), ()>,
     mids: FxMap<(u32, u32, u32), u32>,
     found: Vec<TriRef>,
     /// Triangles per tile when the crater began: later ones are this crater's, all known.
     first_new: Vec<u32>,
+    /// Per known triangle (by its place in `known_list`): the edges it splits this round,
+    /// and the triangles with a non-zero entry.
+    kmask: Vec<u8>,
+    masked: Vec<TriRef>,
+    /// The known triangles of one marked edge.
+    tris: Vec<TriRef>,
+    /// Weld ids counted (vertices in the radius).
+    wset: DenseSet,
+    /// Per weld id: its displacement, once `wdone` holds it.
+    wdelta: Vec<f64>,
+    wdone: DenseSet,
+    /// `(tile, vertex)` already displaced.
+    vseen: Stamped,
+    /// Per weld id: its normal sum, once `nset` holds it (`nlist` in insertion order).
+    nsum: Vec<DVec3>,
+    nset: DenseSet,
+    nlist: Vec<u32>,
 }
 
 /// Ground tiles prepared for craters: the spatial grid and the per-vertex state.
@@ -589,43 +605,53 @@ impl Ground {
         // Displacement, one value per welded vertex.
         let up = self.up.vector();
         let clamp = profile.lip_clamp(r);
-        let mut deltas: FxMap<u32, f64> = FxMap::default();
-        let mut seen: FxMap<u64, ()> = FxMap::default();
-        deltas.reserve(expected / 2);
-        seen.reserve(expected / 2);
         let mut in_radius = vec![0usize; self.tiles.len()];
         let mut moved = vec![0usize; self.tiles.len()];
         let mut touched = vec![false; self.tiles.len()];
-        let mut welded_in: FxMap<u32, ()> = FxMap::default();
+        let mut welded_in = 0;
         let list = std::mem::take(&mut self.scratch.known_list);
+        let mut deltas = std::mem::take(&mut self.scratch.wdelta);
+        let mut done = std::mem::take(&mut self.scratch.wdone);
+        let mut seen = std::mem::take(&mut self.scratch.vseen);
+        let mut counted = std::mem::take(&mut self.scratch.wset);
+        deltas.clear();
+        deltas.resize(self.scratch.weld.reps.len(), 0.0);
+        done.clear();
+        seen.clear();
+        counted.clear();
         for &t in &list {
             if !meets_disc(self.tri_2d(t), c, outer) {
                 continue;
             }
             touched[t.tile as usize] = true;
             for v in self.corners(t) {
-                let key = vkey(t.tile, v);
-                if seen.insert(key, ()).is_some() {
+                if seen.get(t.tile, v).is_some() {
                     continue;
                 }
+                seen.insert(t.tile, v, 0);
                 let w = self.weld_of(t.tile, v);
-                let p = self.pos(key);
+                if deltas.len() <= w as usize {
+                    deltas.resize(w as usize + 1, 0.0);
+                }
+                let p = self.pos(vkey(t.tile, v));
                 let tile = &mut self.tiles[t.tile as usize];
                 let disp = tile.displacement[v as usize];
-                let delta = *deltas.entry(w).or_insert_with(|| {
-                    let d = (self.up.horizontal(p) - c).length();
-                    if d <= r {
+                let d = (self.up.horizontal(p) - c).length();
+                if done.insert(w) {
+                    deltas[w as usize] = if d <= r {
                         -profile.bowl(r, d)
                     } else if d < outer {
                         profile.lip(r, d).min(clamp - disp).max(0.0)
                     } else {
                         0.0
-                    }
-                });
-                let d = (self.up.horizontal(p) - c).length();
+                    };
+                }
+                let delta = deltas[w as usize];
                 if d <= r {
                     in_radius[t.tile as usize] += 1;
-                    welded_in.insert(w, ());
+                    if counted.insert(w) {
+                        welded_in += 1;
+                    }
                 }
                 if delta != 0.0 {
                     tile.mesh.positions[v as usize] = p + up * delta;
@@ -635,7 +661,11 @@ impl Ground {
             }
         }
         self.scratch.known_list = list;
+        self.scratch.wdone = done;
+        self.scratch.vseen = seen;
+        self.scratch.wset = counted;
         self.recompute_normals(&deltas, square);
+        self.scratch.wdelta = deltas;
 
         let tiles = (0..self.tiles.len())
             .filter(|&i| touched[i])
@@ -652,7 +682,7 @@ impl Ground {
             .collect();
         Ok(CraterOutcome {
             tiles,
-            vertices_in_radius: welded_in.len(),
+            vertices_in_radius: welded_in,
             vertices_required: required,
             max_edge: target,
             rounds,
@@ -661,33 +691,47 @@ impl Ground {
     }
 
     /// Known triangles meeting the disc whose longest edge is above `target`.
-    fn active(&mut self, c: DVec2, disc: f64, target: f64) -> Vec<TriRef> {
-        let list = self.scratch.known_list.clone();
-        list.into_iter()
+    fn active(&self, c: DVec2, disc: f64, target: f64) -> Vec<TriRef> {
+        self.scratch
+            .known_list
+            .iter()
+            .copied()
             .filter(|&t| self.is_active(t, c, disc, target))
             .collect()
     }
 
-    fn is_active(&mut self, t: TriRef, c: DVec2, disc: f64, target: f64) -> bool {
+    fn is_active(&self, t: TriRef, c: DVec2, disc: f64, target: f64) -> bool {
         let p = self.tri_pos(t);
-        let keys = self.tri_keys(t);
-        let (_, len) = longest_edge(p, keys);
-        len > target && meets_disc(p.map(|q| self.up.horizontal(q)), c, disc)
+        // The length `longest_edge` finds (its tie-break picks an edge, not a length).
+        let mut best = -1.0;
+        for i in 0..3 {
+            let l = (p[(i + 1) % 3] - p[i]).length_squared();
+            if l > best {
+                best = l;
+            }
+        }
+        best.sqrt() > target && meets_disc(p.map(|q| self.up.horizontal(q)), c, disc)
     }
 
     /// Distinct welded vertices of known triangles within `r` of `c`.
     fn welded_within(&mut self, c: DVec2, r: f64) -> usize {
-        let mut set: FxMap<u32, ()> = FxMap::default();
-        let list = self.scratch.known_list.clone();
-        for t in list {
-            let w = self.tri_weld(t);
+        let mut set = std::mem::take(&mut self.scratch.wset);
+        set.clear();
+        let list = std::mem::take(&mut self.scratch.known_list);
+        let mut n = 0;
+        for &t in &list {
+            let v = self.corners(t);
             for (k, p) in self.tri_pos(t).into_iter().enumerate() {
-                if (self.up.horizontal(p) - c).length() <= r {
-                    set.insert(w[k], ());
+                if (self.up.horizontal(p) - c).length() <= r
+                    && set.insert(self.weld_of(t.tile, v[k]))
+                {
+                    n += 1;
                 }
             }
         }
-        set.len()
+        self.scratch.known_list = list;
+        self.scratch.wset = set;
+        n
     }
 
     /// One refinement round: marks the longest edge of every active triangle, splits every
@@ -726,20 +770,27 @@ impl Ground {
         self.scratch.marked = marked;
 
         // Accept marks within the budget; record which edges of which triangle split.
-        let mut masks = std::mem::take(&mut self.scratch.masks);
         let mut pairs = std::mem::take(&mut self.scratch.pairs);
-        masks.clear();
         pairs.clear();
+        let mut kmask = std::mem::take(&mut self.scratch.kmask);
+        kmask.resize(self.scratch.known_list.len(), 0);
+        let mut masked = std::mem::take(&mut self.scratch.masked);
+        masked.clear();
+        let mut tris = std::mem::take(&mut self.scratch.tris);
         let mut pending = vec![0usize; self.tiles.len()];
         let mut cost: Vec<(u32, usize)> = Vec::new();
         let mut slots: Vec<(TriRef, usize, (u32, u32, u32))> = Vec::new();
         for &(_, key, a, b) in &marks {
             self.complete_edge(key, a, b, square);
-            let tris = self.scratch.edges.get(&key).cloned().unwrap_or_default();
-            let tris = tris.iter();
+            tris.clear();
+            if let Some(list) = self.scratch.edges.get(&key) {
+                tris.extend(list.iter());
+            }
+            // complete_edge may have made more triangles known.
+            kmask.resize(self.scratch.known_list.len(), 0);
             cost.clear();
             slots.clear();
-            for t in tris {
+            for &t in &tris {
                 let keys = self.tri_keys(t);
                 let Some(j) = keys.iter().position(|&k| k == key) else {
                     continue;
@@ -756,33 +807,45 @@ impl Ground {
                 }
                 slots.push((t, j, pair));
             }
-            let over: Vec<u32> = cost
-                .iter()
-                .filter(|&&(tile, n)| {
-                    self.tiles[tile as usize].mesh.positions.len() + pending[tile as usize] + n
-                        > options.max_vertices
-                })
-                .map(|e| e.0)
-                .collect();
-            if !over.is_empty() {
-                for tile in over {
+            let mut over = false;
+            for &(tile, n) in &cost {
+                if self.tiles[tile as usize].mesh.positions.len() + pending[tile as usize] + n
+                    > options.max_vertices
+                {
                     budget_hit[tile as usize] = true;
+                    over = true;
                 }
+            }
+            if over {
                 continue;
             }
             for &(tile, n) in &cost {
                 pending[tile as usize] += n;
             }
             for &(t, j, pair) in &slots {
-                *masks.entry(t).or_insert(0) |= 1 << j;
+                let Some(k) = self.scratch.known.get(t.tile, t.tri) else {
+                    continue;
+                };
+                let m = &mut kmask[k as usize];
+                if *m == 0 {
+                    masked.push(t);
+                }
+                *m |= 1 << j;
                 pairs.insert(pair, ());
             }
         }
 
-        // Split.
-        let mut order: Vec<(TriRef, u8)> = masks.drain().collect();
-        order.sort_unstable();
-        self.scratch.masks = masks;
+        // Split, in triangle order.
+        masked.sort_unstable();
+        let mut order: Vec<(TriRef, u8)> = Vec::with_capacity(masked.len());
+        for &t in &masked {
+            if let Some(k) = self.scratch.known.get(t.tile, t.tri) {
+                order.push((t, std::mem::take(&mut kmask[k as usize])));
+            }
+        }
+        self.scratch.kmask = kmask;
+        self.scratch.masked = masked;
+        self.scratch.tris = tris;
         self.scratch.pairs = pairs;
         let mut mids = std::mem::take(&mut self.scratch.mids);
         mids.clear();
@@ -866,41 +929,57 @@ impl Ground {
 
     /// Area-weighted normals, across welded copies, for every vertex of a triangle that
     /// has a moved vertex.
-    fn recompute_normals(&mut self, deltas: &FxMap<u32, f64>, square: (DVec2, DVec2)) {
+    fn recompute_normals(&mut self, deltas: &[f64], square: (DVec2, DVec2)) {
         if self.tiles.iter().all(|t| t.mesh.normals.is_none()) {
             return;
         }
-        let moved = |w: &u32| deltas.get(w).is_some_and(|&d| d != 0.0);
-        let list = self.scratch.known_list.clone();
-        let mut sums: FxMap<u32, DVec3> = FxMap::default();
+        let moved = |w: &u32| deltas.get(*w as usize).is_some_and(|&d| d != 0.0);
+        let list = std::mem::take(&mut self.scratch.known_list);
+        let mut sums = std::mem::take(&mut self.scratch.nsum);
+        let mut has = std::mem::take(&mut self.scratch.nset);
+        let mut keys = std::mem::take(&mut self.scratch.nlist);
+        has.clear();
+        keys.clear();
         let mut members: Vec<(u32, u32, u32)> = Vec::new();
         for &t in &list {
             let w = self.tri_weld(t);
             if w.iter().any(moved) {
+                let v = self.corners(t);
                 for (k, &wk) in w.iter().enumerate() {
-                    sums.entry(wk).or_insert(DVec3::ZERO);
-                    members.push((t.tile, self.corners(t)[k], wk));
+                    if has.insert(wk) {
+                        if sums.len() <= wk as usize {
+                            sums.resize(wk as usize + 1, DVec3::ZERO);
+                        }
+                        sums[wk as usize] = DVec3::ZERO;
+                        keys.push(wk);
+                    }
+                    members.push((t.tile, v[k], wk));
                 }
             }
         }
-        if sums.is_empty() {
+        if keys.is_empty() {
+            self.scratch.known_list = list;
+            self.scratch.nsum = sums;
+            self.scratch.nset = has;
+            self.scratch.nlist = keys;
             return;
         }
         let face = |p: [DVec3; 3]| (p[1] - p[0]).cross(p[2] - p[0]);
         for &t in &list {
             let w = self.tri_weld(t);
-            if w.iter().any(|x| sums.contains_key(x)) {
+            if w.iter().any(|&x| has.contains(x)) {
                 let n = face(self.tri_pos(t));
                 for wk in w {
-                    if let Some(s) = sums.get_mut(&wk) {
-                        *s += n;
+                    if has.contains(wk) {
+                        sums[wk as usize] += n;
                     }
                 }
             }
         }
+        self.scratch.known_list = list;
         // Vertices outside the query square may have triangles this crater never saw.
-        let mut outside: Vec<u32> = sums
-            .keys()
+        let mut outside: Vec<u32> = keys
+            .iter()
             .copied()
             .filter(|&w| {
                 let p = self.up.horizontal(self.scratch.weld.reps[w as usize]);
@@ -920,16 +999,13 @@ impl Ground {
                 }
                 let tw = self.tri_weld(t);
                 if let Some(k) = tw.iter().position(|&x| x == w) {
-                    let n = face(self.tri_pos(t));
-                    if let Some(s) = sums.get_mut(&w) {
-                        *s += n;
-                    }
+                    sums[w as usize] += face(self.tri_pos(t));
                     members.push((t.tile, self.corners(t)[k], w));
                 }
             }
         }
-        for (tile, v, w) in members {
-            let n = sums[&w];
+        for &(tile, v, w) in &members {
+            let n = sums[w as usize];
             if let Some(normals) = &mut self.tiles[tile as usize].mesh.normals {
                 if let Some(unit) = n.try_normalize() {
                     normals[v as usize] = unit.as_vec3();
@@ -938,5 +1014,8 @@ impl Ground {
                 }
             }
         }
+        self.scratch.nsum = sums;
+        self.scratch.nset = has;
+        self.scratch.nlist = keys;
     }
 }

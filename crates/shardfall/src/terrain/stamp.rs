@@ -54,9 +54,57 @@ impl Stamped {
     }
 }
 
+/// A set of small dense indices (weld ids, known-triangle numbers) as one array stamped
+/// with a generation: membership is one array read, clearing one increment.
+#[derive(Default, Clone)]
+pub(super) struct DenseSet {
+    generation: u32,
+    stamps: Vec<u32>,
+}
+
+impl DenseSet {
+    /// Forgets every member.
+    pub fn clear(&mut self) {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamps.fill(0);
+            self.generation = 1;
+        }
+    }
+
+    /// Whether `i` is a member.
+    pub fn contains(&self, i: u32) -> bool {
+        self.stamps.get(i as usize) == Some(&self.generation)
+    }
+
+    /// Adds `i`; true when it was not a member.
+    pub fn insert(&mut self, i: u32) -> bool {
+        let i = i as usize;
+        if self.stamps.len() <= i {
+            self.stamps.resize((i + 1).max(self.stamps.len() * 2), 0);
+        }
+        let fresh = self.stamps[i] != self.generation;
+        self.stamps[i] = self.generation;
+        fresh
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::Stamped;
+    use super::{DenseSet, Stamped};
+
+    #[test]
+    fn dense_set_members_last_until_clear() {
+        let mut s = DenseSet::default();
+        s.clear();
+        assert!(!s.contains(3));
+        assert!(s.insert(3));
+        assert!(!s.insert(3));
+        assert!(s.insert(5000));
+        assert!(s.contains(3) && s.contains(5000) && !s.contains(4));
+        s.clear();
+        assert!(!s.contains(3) && !s.contains(5000));
+    }
 
     #[test]
     fn entries_last_until_clear() {
