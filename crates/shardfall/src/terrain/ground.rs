@@ -180,7 +180,7 @@ struct Scratch {
     known: Stamped,
     known_list: Vec<TriRef>,
     /// Welded edge → the known triangles that have it.
-    edges: FxMap<u64, EdgeTris>,
+    edges: EdgeIndex,
     /// Edges whose triangles were all found by a grid query.
     queried: FxMap<u64, ()>,
     children: Vec<[u32; 3]>,
@@ -274,6 +274,79 @@ impl EdgeTris {
             .iter()
             .chain(self.more.iter().flat_map(|m| m.iter()))
             .copied()
+    }
+}
+
+/// Welded edge → the known triangles that have it, without hashing: the edges of each
+/// weld id (as the lower end of `edge_key`) chain from `head`, and a vertex has only a
+/// few edges, so a look-up walks a short list of the per-crater, dense weld ids.
+#[derive(Clone, Default)]
+struct EdgeIndex {
+    /// Per weld id: the first edge whose lower end it is.
+    head: Vec<u32>,
+    /// Per edge: the next edge of the same lower end, the upper end, the triangles.
+    next: Vec<u32>,
+    upper: Vec<u32>,
+    tris: Vec<EdgeTris>,
+}
+
+impl EdgeIndex {
+    fn clear(&mut self) {
+        self.head.clear();
+        self.next.clear();
+        self.upper.clear();
+        self.tris.clear();
+    }
+
+    fn reserve(&mut self, edges: usize, welds: usize) {
+        self.head.reserve(welds);
+        self.next.reserve(edges);
+        self.upper.reserve(edges);
+        self.tris.reserve(edges);
+    }
+
+    fn ends(key: u64) -> (usize, u32) {
+        ((key >> 32) as usize, (key & 0xffff_ffff) as u32)
+    }
+
+    fn find(&self, key: u64) -> Option<usize> {
+        let (lo, hi) = Self::ends(key);
+        let mut e = *self.head.get(lo)?;
+        while e != u32::MAX {
+            if self.upper[e as usize] == hi {
+                return Some(e as usize);
+            }
+            e = self.next[e as usize];
+        }
+        None
+    }
+
+    fn get(&self, key: u64) -> Option<&EdgeTris> {
+        self.find(key).map(|e| &self.tris[e])
+    }
+
+    fn get_mut(&mut self, key: u64) -> Option<&mut EdgeTris> {
+        self.find(key).map(|e| &mut self.tris[e])
+    }
+
+    /// The entry of `key`, created empty if absent.
+    fn entry(&mut self, key: u64) -> &mut EdgeTris {
+        let e = match self.find(key) {
+            Some(e) => e,
+            None => {
+                let (lo, hi) = Self::ends(key);
+                if self.head.len() <= lo {
+                    self.head.resize(lo + 1, u32::MAX);
+                }
+                let e = self.tris.len();
+                self.next.push(self.head[lo]);
+                self.upper.push(hi);
+                self.tris.push(EdgeTris::default());
+                self.head[lo] = e as u32;
+                e
+            }
+        };
+        &mut self.tris[e]
     }
 }
 
@@ -444,11 +517,7 @@ impl Ground {
         for i in 0..3 {
             let (a, b) = (w[i], w[(i + 1) % 3]);
             if a != b {
-                self.scratch
-                    .edges
-                    .entry(edge_key(a, b))
-                    .or_default()
-                    .push(t);
+                self.scratch.edges.entry(edge_key(a, b)).push(t);
             }
         }
     }
@@ -464,19 +533,19 @@ impl Ground {
         if distinct(old) && distinct(new) && proper(old) && proper(new) {
             for key in old {
                 if !new.contains(&key) {
-                    if let Some(list) = self.scratch.edges.get_mut(&key) {
+                    if let Some(list) = self.scratch.edges.get_mut(key) {
                         list.remove(t);
                     }
                 }
             }
             for key in new {
                 if !old.contains(&key) {
-                    self.scratch.edges.entry(key).or_default().push(t);
+                    self.scratch.edges.entry(key).push(t);
                 }
             }
         } else {
             for key in old {
-                if let Some(list) = self.scratch.edges.get_mut(&key) {
+                if let Some(list) = self.scratch.edges.get_mut(key) {
                     list.remove(t);
                 }
             }
@@ -556,7 +625,7 @@ impl Ground {
         // About 20 triangles per (lip radius / edge target)² (the disc at the target and
         // the graded ring around it): reserved so the maps do not rehash as they fill.
         let expected = (20.0 * (outer / target).powi(2)).min(1.0e6) as usize;
-        s.edges.reserve(expected * 3 / 2);
+        s.edges.reserve(expected * 3 / 2, expected / 2);
         s.known_list.reserve(expected);
         s.weld.reserve(expected / 2);
 
@@ -783,7 +852,7 @@ impl Ground {
         for &(_, key, a, b) in &marks {
             self.complete_edge(key, a, b, square);
             tris.clear();
-            if let Some(list) = self.scratch.edges.get(&key) {
+            if let Some(list) = self.scratch.edges.get(key) {
                 tris.extend(list.iter());
             }
             // complete_edge may have made more triangles known.
