@@ -186,14 +186,16 @@ struct Scratch {
     children: Vec<[u32; 3]>,
     /// Per-round working sets, kept for their capacity.
     marked: FxMap<u64, ()>,
-    pairs: FxMap<(u32, u32, u32), ()>,
-    mids: FxMap<(u32, u32, u32), u32>,
+    /// Per accepted `(tile, vertex, vertex)` edge of this round: its midpoint, once made.
+    mids: Vec<u32>,
     found: Vec<TriRef>,
     /// Triangles per tile when the crater began: later ones are this crater's, all known.
     first_new: Vec<u32>,
     /// Per known triangle (by its place in `known_list`): the edges it splits this round,
     /// and the triangles with a non-zero entry.
     kmask: Vec<u8>,
+    /// Per known triangle and edge with its `kmask` bit: the edge's place in `mids`.
+    kpair: Vec<[u32; 3]>,
     masked: Vec<TriRef>,
     /// The known triangles of one marked edge.
     tris: Vec<TriRef>,
@@ -839,8 +841,10 @@ impl Ground {
         self.scratch.marked = marked;
 
         // Accept marks within the budget; record which edges of which triangle split.
-        let mut pairs = std::mem::take(&mut self.scratch.pairs);
-        pairs.clear();
+        let mut mids = std::mem::take(&mut self.scratch.mids);
+        mids.clear();
+        let mut kpair = std::mem::take(&mut self.scratch.kpair);
+        kpair.resize(self.scratch.known_list.len(), [u32::MAX; 3]);
         let mut kmask = std::mem::take(&mut self.scratch.kmask);
         kmask.resize(self.scratch.known_list.len(), 0);
         let mut masked = std::mem::take(&mut self.scratch.masked);
@@ -849,6 +853,7 @@ impl Ground {
         let mut pending = vec![0usize; self.tiles.len()];
         let mut cost: Vec<(u32, usize)> = Vec::new();
         let mut slots: Vec<(TriRef, usize, (u32, u32, u32))> = Vec::new();
+        let mut ids: Vec<u32> = Vec::new();
         for &(_, key, a, b) in &marks {
             self.complete_edge(key, a, b, square);
             tris.clear();
@@ -857,6 +862,7 @@ impl Ground {
             }
             // complete_edge may have made more triangles known.
             kmask.resize(self.scratch.known_list.len(), 0);
+            kpair.resize(self.scratch.known_list.len(), [u32::MAX; 3]);
             cost.clear();
             slots.clear();
             for &t in &tris {
@@ -867,7 +873,9 @@ impl Ground {
                 let v = self.corners(t);
                 let (ia, ib) = (v[j].min(v[(j + 1) % 3]), v[j].max(v[(j + 1) % 3]));
                 let pair = (t.tile, ia, ib);
-                let fresh = !pairs.contains_key(&pair) && !slots.iter().any(|s| s.2 == pair);
+                // Marks have distinct welded keys, and a vertex pair has one welded key:
+                // only this mark's earlier slots can hold the same pair.
+                let fresh = !slots.iter().any(|s| s.2 == pair);
                 if fresh {
                     match cost.iter_mut().find(|e| e.0 == t.tile) {
                         Some(e) => e.1 += 1,
@@ -891,7 +899,19 @@ impl Ground {
             for &(tile, n) in &cost {
                 pending[tile as usize] += n;
             }
-            for &(t, j, pair) in &slots {
+            // Each distinct pair of this mark gets a place in `mids`.
+            ids.clear();
+            for (n, s) in slots.iter().enumerate() {
+                let id = match slots[..n].iter().position(|x| x.2 == s.2) {
+                    Some(p) => ids[p],
+                    None => {
+                        mids.push(u32::MAX);
+                        (mids.len() - 1) as u32
+                    }
+                };
+                ids.push(id);
+            }
+            for (&(t, j, _), &id) in slots.iter().zip(&ids) {
                 let Some(k) = self.scratch.known.get(t.tile, t.tri) else {
                     continue;
                 };
@@ -900,27 +920,26 @@ impl Ground {
                     masked.push(t);
                 }
                 *m |= 1 << j;
-                pairs.insert(pair, ());
+                kpair[k as usize][j] = id;
             }
         }
 
         // Split, in triangle order.
         masked.sort_unstable();
-        let mut order: Vec<(TriRef, u8)> = Vec::with_capacity(masked.len());
+        let mut order: Vec<(TriRef, u8, [u32; 3])> = Vec::with_capacity(masked.len());
         for &t in &masked {
             if let Some(k) = self.scratch.known.get(t.tile, t.tri) {
-                order.push((t, std::mem::take(&mut kmask[k as usize])));
+                let k = k as usize;
+                order.push((t, std::mem::take(&mut kmask[k]), kpair[k]));
             }
         }
         self.scratch.kmask = kmask;
+        self.scratch.kpair = kpair;
         self.scratch.masked = masked;
         self.scratch.tris = tris;
-        self.scratch.pairs = pairs;
-        let mut mids = std::mem::take(&mut self.scratch.mids);
-        mids.clear();
         let mut next = Vec::new();
         let mut children = std::mem::take(&mut self.scratch.children);
-        for (t, mask) in order {
+        for (t, mask, place) in order {
             // The parent's edges; child 0 takes over its slot, and the edge lists of the
             // edges the two share are left alone (the lists' order does not matter).
             let old = self.tri_keys(t);
@@ -931,16 +950,11 @@ impl Ground {
                     continue;
                 }
                 let (a, b) = (v[j], v[(j + 1) % 3]);
-                let pair = (t.tile, a.min(b), a.max(b));
-                let m = match mids.get(&pair) {
-                    Some(&m) => m,
-                    None => {
-                        let m = self.midpoint(t.tile, a, b);
-                        mids.insert(pair, m);
-                        m
-                    }
-                };
-                *slot = Some(m);
+                let id = place[j] as usize;
+                if mids[id] == u32::MAX {
+                    mids[id] = self.midpoint(t.tile, a, b);
+                }
+                *slot = Some(mids[id]);
             }
             let tile = &self.tiles[t.tile as usize];
             refine::split(v, mid, |i| tile.mesh.positions[i as usize], &mut children);
