@@ -21,7 +21,7 @@ use glam::{DVec2, DVec3, Vec3};
 
 use super::grid::{Grid, TriRef};
 use super::refine::{self, bounds2, longest_edge, meets_disc};
-use super::stamp::Stamped;
+use super::stamp::{DenseSet, Stamped};
 use super::weld::Weld;
 use super::{CraterError, CraterOptions, UpAxis, MAX_RADIUS};
 use crate::clip::FxMap;
@@ -180,18 +180,36 @@ struct Scratch {
     known: Stamped,
     known_list: Vec<TriRef>,
     /// Welded edge → the known triangles that have it.
-    edges: FxMap<u64, EdgeTris>,
+    edges: EdgeIndex,
     /// Edges whose triangles were all found by a grid query.
     queried: FxMap<u64, ()>,
     children: Vec<[u32; 3]>,
     /// Per-round working sets, kept for their capacity.
     marked: FxMap<u64, ()>,
-    masks: FxMap<TriRef, u8>,
-    pairs: FxMap<(u32, u32, u32), ()>,
-    mids: FxMap<(u32, u32, u32), u32>,
+    /// Per accepted `(tile, vertex, vertex)` edge of this round: its midpoint, once made.
+    mids: Vec<u32>,
     found: Vec<TriRef>,
     /// Triangles per tile when the crater began: later ones are this crater's, all known.
     first_new: Vec<u32>,
+    /// Per known triangle (by its place in `known_list`): the edges it splits this round,
+    /// and the triangles with a non-zero entry.
+    kmask: Vec<u8>,
+    /// Per known triangle and edge with its `kmask` bit: the edge's place in `mids`.
+    kpair: Vec<[u32; 3]>,
+    masked: Vec<TriRef>,
+    /// The known triangles of one marked edge.
+    tris: Vec<TriRef>,
+    /// Weld ids counted (vertices in the radius).
+    wset: DenseSet,
+    /// Per weld id: its displacement, once `wdone` holds it.
+    wdelta: Vec<f64>,
+    wdone: DenseSet,
+    /// `(tile, vertex)` already displaced.
+    vseen: Stamped,
+    /// Per weld id: its normal sum, once `nset` holds it (`nlist` in insertion order).
+    nsum: Vec<DVec3>,
+    nset: DenseSet,
+    nlist: Vec<u32>,
 }
 
 /// Ground tiles prepared for craters: the spatial grid and the per-vertex state.
@@ -258,6 +276,79 @@ impl EdgeTris {
             .iter()
             .chain(self.more.iter().flat_map(|m| m.iter()))
             .copied()
+    }
+}
+
+/// Welded edge → the known triangles that have it, without hashing: the edges of each
+/// weld id (as the lower end of `edge_key`) chain from `head`, and a vertex has only a
+/// few edges, so a look-up walks a short list of the per-crater, dense weld ids.
+#[derive(Clone, Default)]
+struct EdgeIndex {
+    /// Per weld id: the first edge whose lower end it is.
+    head: Vec<u32>,
+    /// Per edge: the next edge of the same lower end, the upper end, the triangles.
+    next: Vec<u32>,
+    upper: Vec<u32>,
+    tris: Vec<EdgeTris>,
+}
+
+impl EdgeIndex {
+    fn clear(&mut self) {
+        self.head.clear();
+        self.next.clear();
+        self.upper.clear();
+        self.tris.clear();
+    }
+
+    fn reserve(&mut self, edges: usize, welds: usize) {
+        self.head.reserve(welds);
+        self.next.reserve(edges);
+        self.upper.reserve(edges);
+        self.tris.reserve(edges);
+    }
+
+    fn ends(key: u64) -> (usize, u32) {
+        ((key >> 32) as usize, (key & 0xffff_ffff) as u32)
+    }
+
+    fn find(&self, key: u64) -> Option<usize> {
+        let (lo, hi) = Self::ends(key);
+        let mut e = *self.head.get(lo)?;
+        while e != u32::MAX {
+            if self.upper[e as usize] == hi {
+                return Some(e as usize);
+            }
+            e = self.next[e as usize];
+        }
+        None
+    }
+
+    fn get(&self, key: u64) -> Option<&EdgeTris> {
+        self.find(key).map(|e| &self.tris[e])
+    }
+
+    fn get_mut(&mut self, key: u64) -> Option<&mut EdgeTris> {
+        self.find(key).map(|e| &mut self.tris[e])
+    }
+
+    /// The entry of `key`, created empty if absent.
+    fn entry(&mut self, key: u64) -> &mut EdgeTris {
+        let e = match self.find(key) {
+            Some(e) => e,
+            None => {
+                let (lo, hi) = Self::ends(key);
+                if self.head.len() <= lo {
+                    self.head.resize(lo + 1, u32::MAX);
+                }
+                let e = self.tris.len();
+                self.next.push(self.head[lo]);
+                self.upper.push(hi);
+                self.tris.push(EdgeTris::default());
+                self.head[lo] = e as u32;
+                e
+            }
+        };
+        &mut self.tris[e]
     }
 }
 
@@ -428,11 +519,7 @@ impl Ground {
         for i in 0..3 {
             let (a, b) = (w[i], w[(i + 1) % 3]);
             if a != b {
-                self.scratch
-                    .edges
-                    .entry(edge_key(a, b))
-                    .or_default()
-                    .push(t);
+                self.scratch.edges.entry(edge_key(a, b)).push(t);
             }
         }
     }
@@ -448,19 +535,19 @@ impl Ground {
         if distinct(old) && distinct(new) && proper(old) && proper(new) {
             for key in old {
                 if !new.contains(&key) {
-                    if let Some(list) = self.scratch.edges.get_mut(&key) {
+                    if let Some(list) = self.scratch.edges.get_mut(key) {
                         list.remove(t);
                     }
                 }
             }
             for key in new {
                 if !old.contains(&key) {
-                    self.scratch.edges.entry(key).or_default().push(t);
+                    self.scratch.edges.entry(key).push(t);
                 }
             }
         } else {
             for key in old {
-                if let Some(list) = self.scratch.edges.get_mut(&key) {
+                if let Some(list) = self.scratch.edges.get_mut(key) {
                     list.remove(t);
                 }
             }
@@ -540,7 +627,7 @@ impl Ground {
         // About 20 triangles per (lip radius / edge target)² (the disc at the target and
         // the graded ring around it): reserved so the maps do not rehash as they fill.
         let expected = (20.0 * (outer / target).powi(2)).min(1.0e6) as usize;
-        s.edges.reserve(expected * 3 / 2);
+        s.edges.reserve(expected * 3 / 2, expected / 2);
         s.known_list.reserve(expected);
         s.weld.reserve(expected / 2);
 
@@ -589,43 +676,53 @@ impl Ground {
         // Displacement, one value per welded vertex.
         let up = self.up.vector();
         let clamp = profile.lip_clamp(r);
-        let mut deltas: FxMap<u32, f64> = FxMap::default();
-        let mut seen: FxMap<u64, ()> = FxMap::default();
-        deltas.reserve(expected / 2);
-        seen.reserve(expected / 2);
         let mut in_radius = vec![0usize; self.tiles.len()];
         let mut moved = vec![0usize; self.tiles.len()];
         let mut touched = vec![false; self.tiles.len()];
-        let mut welded_in: FxMap<u32, ()> = FxMap::default();
+        let mut welded_in = 0;
         let list = std::mem::take(&mut self.scratch.known_list);
+        let mut deltas = std::mem::take(&mut self.scratch.wdelta);
+        let mut done = std::mem::take(&mut self.scratch.wdone);
+        let mut seen = std::mem::take(&mut self.scratch.vseen);
+        let mut counted = std::mem::take(&mut self.scratch.wset);
+        deltas.clear();
+        deltas.resize(self.scratch.weld.reps.len(), 0.0);
+        done.clear();
+        seen.clear();
+        counted.clear();
         for &t in &list {
             if !meets_disc(self.tri_2d(t), c, outer) {
                 continue;
             }
             touched[t.tile as usize] = true;
             for v in self.corners(t) {
-                let key = vkey(t.tile, v);
-                if seen.insert(key, ()).is_some() {
+                if seen.get(t.tile, v).is_some() {
                     continue;
                 }
+                seen.insert(t.tile, v, 0);
                 let w = self.weld_of(t.tile, v);
-                let p = self.pos(key);
+                if deltas.len() <= w as usize {
+                    deltas.resize(w as usize + 1, 0.0);
+                }
+                let p = self.pos(vkey(t.tile, v));
                 let tile = &mut self.tiles[t.tile as usize];
                 let disp = tile.displacement[v as usize];
-                let delta = *deltas.entry(w).or_insert_with(|| {
-                    let d = (self.up.horizontal(p) - c).length();
-                    if d <= r {
+                let d = (self.up.horizontal(p) - c).length();
+                if done.insert(w) {
+                    deltas[w as usize] = if d <= r {
                         -profile.bowl(r, d)
                     } else if d < outer {
                         profile.lip(r, d).min(clamp - disp).max(0.0)
                     } else {
                         0.0
-                    }
-                });
-                let d = (self.up.horizontal(p) - c).length();
+                    };
+                }
+                let delta = deltas[w as usize];
                 if d <= r {
                     in_radius[t.tile as usize] += 1;
-                    welded_in.insert(w, ());
+                    if counted.insert(w) {
+                        welded_in += 1;
+                    }
                 }
                 if delta != 0.0 {
                     tile.mesh.positions[v as usize] = p + up * delta;
@@ -635,7 +732,11 @@ impl Ground {
             }
         }
         self.scratch.known_list = list;
+        self.scratch.wdone = done;
+        self.scratch.vseen = seen;
+        self.scratch.wset = counted;
         self.recompute_normals(&deltas, square);
+        self.scratch.wdelta = deltas;
 
         let tiles = (0..self.tiles.len())
             .filter(|&i| touched[i])
@@ -652,7 +753,7 @@ impl Ground {
             .collect();
         Ok(CraterOutcome {
             tiles,
-            vertices_in_radius: welded_in.len(),
+            vertices_in_radius: welded_in,
             vertices_required: required,
             max_edge: target,
             rounds,
@@ -661,33 +762,47 @@ impl Ground {
     }
 
     /// Known triangles meeting the disc whose longest edge is above `target`.
-    fn active(&mut self, c: DVec2, disc: f64, target: f64) -> Vec<TriRef> {
-        let list = self.scratch.known_list.clone();
-        list.into_iter()
+    fn active(&self, c: DVec2, disc: f64, target: f64) -> Vec<TriRef> {
+        self.scratch
+            .known_list
+            .iter()
+            .copied()
             .filter(|&t| self.is_active(t, c, disc, target))
             .collect()
     }
 
-    fn is_active(&mut self, t: TriRef, c: DVec2, disc: f64, target: f64) -> bool {
+    fn is_active(&self, t: TriRef, c: DVec2, disc: f64, target: f64) -> bool {
         let p = self.tri_pos(t);
-        let keys = self.tri_keys(t);
-        let (_, len) = longest_edge(p, keys);
-        len > target && meets_disc(p.map(|q| self.up.horizontal(q)), c, disc)
+        // The length `longest_edge` finds (its tie-break picks an edge, not a length).
+        let mut best = -1.0;
+        for i in 0..3 {
+            let l = (p[(i + 1) % 3] - p[i]).length_squared();
+            if l > best {
+                best = l;
+            }
+        }
+        best.sqrt() > target && meets_disc(p.map(|q| self.up.horizontal(q)), c, disc)
     }
 
     /// Distinct welded vertices of known triangles within `r` of `c`.
     fn welded_within(&mut self, c: DVec2, r: f64) -> usize {
-        let mut set: FxMap<u32, ()> = FxMap::default();
-        let list = self.scratch.known_list.clone();
-        for t in list {
-            let w = self.tri_weld(t);
+        let mut set = std::mem::take(&mut self.scratch.wset);
+        set.clear();
+        let list = std::mem::take(&mut self.scratch.known_list);
+        let mut n = 0;
+        for &t in &list {
+            let v = self.corners(t);
             for (k, p) in self.tri_pos(t).into_iter().enumerate() {
-                if (self.up.horizontal(p) - c).length() <= r {
-                    set.insert(w[k], ());
+                if (self.up.horizontal(p) - c).length() <= r
+                    && set.insert(self.weld_of(t.tile, v[k]))
+                {
+                    n += 1;
                 }
             }
         }
-        set.len()
+        self.scratch.known_list = list;
+        self.scratch.wset = set;
+        n
     }
 
     /// One refinement round: marks the longest edge of every active triangle, splits every
@@ -726,20 +841,31 @@ impl Ground {
         self.scratch.marked = marked;
 
         // Accept marks within the budget; record which edges of which triangle split.
-        let mut masks = std::mem::take(&mut self.scratch.masks);
-        let mut pairs = std::mem::take(&mut self.scratch.pairs);
-        masks.clear();
-        pairs.clear();
+        let mut mids = std::mem::take(&mut self.scratch.mids);
+        mids.clear();
+        let mut kpair = std::mem::take(&mut self.scratch.kpair);
+        kpair.resize(self.scratch.known_list.len(), [u32::MAX; 3]);
+        let mut kmask = std::mem::take(&mut self.scratch.kmask);
+        kmask.resize(self.scratch.known_list.len(), 0);
+        let mut masked = std::mem::take(&mut self.scratch.masked);
+        masked.clear();
+        let mut tris = std::mem::take(&mut self.scratch.tris);
         let mut pending = vec![0usize; self.tiles.len()];
         let mut cost: Vec<(u32, usize)> = Vec::new();
         let mut slots: Vec<(TriRef, usize, (u32, u32, u32))> = Vec::new();
+        let mut ids: Vec<u32> = Vec::new();
         for &(_, key, a, b) in &marks {
             self.complete_edge(key, a, b, square);
-            let tris = self.scratch.edges.get(&key).cloned().unwrap_or_default();
-            let tris = tris.iter();
+            tris.clear();
+            if let Some(list) = self.scratch.edges.get(key) {
+                tris.extend(list.iter());
+            }
+            // complete_edge may have made more triangles known.
+            kmask.resize(self.scratch.known_list.len(), 0);
+            kpair.resize(self.scratch.known_list.len(), [u32::MAX; 3]);
             cost.clear();
             slots.clear();
-            for t in tris {
+            for &t in &tris {
                 let keys = self.tri_keys(t);
                 let Some(j) = keys.iter().position(|&k| k == key) else {
                     continue;
@@ -747,7 +873,9 @@ impl Ground {
                 let v = self.corners(t);
                 let (ia, ib) = (v[j].min(v[(j + 1) % 3]), v[j].max(v[(j + 1) % 3]));
                 let pair = (t.tile, ia, ib);
-                let fresh = !pairs.contains_key(&pair) && !slots.iter().any(|s| s.2 == pair);
+                // Marks have distinct welded keys, and a vertex pair has one welded key:
+                // only this mark's earlier slots can hold the same pair.
+                let fresh = !slots.iter().any(|s| s.2 == pair);
                 if fresh {
                     match cost.iter_mut().find(|e| e.0 == t.tile) {
                         Some(e) => e.1 += 1,
@@ -756,39 +884,62 @@ impl Ground {
                 }
                 slots.push((t, j, pair));
             }
-            let over: Vec<u32> = cost
-                .iter()
-                .filter(|&&(tile, n)| {
-                    self.tiles[tile as usize].mesh.positions.len() + pending[tile as usize] + n
-                        > options.max_vertices
-                })
-                .map(|e| e.0)
-                .collect();
-            if !over.is_empty() {
-                for tile in over {
+            let mut over = false;
+            for &(tile, n) in &cost {
+                if self.tiles[tile as usize].mesh.positions.len() + pending[tile as usize] + n
+                    > options.max_vertices
+                {
                     budget_hit[tile as usize] = true;
+                    over = true;
                 }
+            }
+            if over {
                 continue;
             }
             for &(tile, n) in &cost {
                 pending[tile as usize] += n;
             }
-            for &(t, j, pair) in &slots {
-                *masks.entry(t).or_insert(0) |= 1 << j;
-                pairs.insert(pair, ());
+            // Each distinct pair of this mark gets a place in `mids`.
+            ids.clear();
+            for (n, s) in slots.iter().enumerate() {
+                let id = match slots[..n].iter().position(|x| x.2 == s.2) {
+                    Some(p) => ids[p],
+                    None => {
+                        mids.push(u32::MAX);
+                        (mids.len() - 1) as u32
+                    }
+                };
+                ids.push(id);
+            }
+            for (&(t, j, _), &id) in slots.iter().zip(&ids) {
+                let Some(k) = self.scratch.known.get(t.tile, t.tri) else {
+                    continue;
+                };
+                let m = &mut kmask[k as usize];
+                if *m == 0 {
+                    masked.push(t);
+                }
+                *m |= 1 << j;
+                kpair[k as usize][j] = id;
             }
         }
 
-        // Split.
-        let mut order: Vec<(TriRef, u8)> = masks.drain().collect();
-        order.sort_unstable();
-        self.scratch.masks = masks;
-        self.scratch.pairs = pairs;
-        let mut mids = std::mem::take(&mut self.scratch.mids);
-        mids.clear();
+        // Split, in triangle order.
+        masked.sort_unstable();
+        let mut order: Vec<(TriRef, u8, [u32; 3])> = Vec::with_capacity(masked.len());
+        for &t in &masked {
+            if let Some(k) = self.scratch.known.get(t.tile, t.tri) {
+                let k = k as usize;
+                order.push((t, std::mem::take(&mut kmask[k]), kpair[k]));
+            }
+        }
+        self.scratch.kmask = kmask;
+        self.scratch.kpair = kpair;
+        self.scratch.masked = masked;
+        self.scratch.tris = tris;
         let mut next = Vec::new();
         let mut children = std::mem::take(&mut self.scratch.children);
-        for (t, mask) in order {
+        for (t, mask, place) in order {
             // The parent's edges; child 0 takes over its slot, and the edge lists of the
             // edges the two share are left alone (the lists' order does not matter).
             let old = self.tri_keys(t);
@@ -799,16 +950,11 @@ impl Ground {
                     continue;
                 }
                 let (a, b) = (v[j], v[(j + 1) % 3]);
-                let pair = (t.tile, a.min(b), a.max(b));
-                let m = match mids.get(&pair) {
-                    Some(&m) => m,
-                    None => {
-                        let m = self.midpoint(t.tile, a, b);
-                        mids.insert(pair, m);
-                        m
-                    }
-                };
-                *slot = Some(m);
+                let id = place[j] as usize;
+                if mids[id] == u32::MAX {
+                    mids[id] = self.midpoint(t.tile, a, b);
+                }
+                *slot = Some(mids[id]);
             }
             let tile = &self.tiles[t.tile as usize];
             refine::split(v, mid, |i| tile.mesh.positions[i as usize], &mut children);
@@ -866,41 +1012,57 @@ impl Ground {
 
     /// Area-weighted normals, across welded copies, for every vertex of a triangle that
     /// has a moved vertex.
-    fn recompute_normals(&mut self, deltas: &FxMap<u32, f64>, square: (DVec2, DVec2)) {
+    fn recompute_normals(&mut self, deltas: &[f64], square: (DVec2, DVec2)) {
         if self.tiles.iter().all(|t| t.mesh.normals.is_none()) {
             return;
         }
-        let moved = |w: &u32| deltas.get(w).is_some_and(|&d| d != 0.0);
-        let list = self.scratch.known_list.clone();
-        let mut sums: FxMap<u32, DVec3> = FxMap::default();
+        let moved = |w: &u32| deltas.get(*w as usize).is_some_and(|&d| d != 0.0);
+        let list = std::mem::take(&mut self.scratch.known_list);
+        let mut sums = std::mem::take(&mut self.scratch.nsum);
+        let mut has = std::mem::take(&mut self.scratch.nset);
+        let mut keys = std::mem::take(&mut self.scratch.nlist);
+        has.clear();
+        keys.clear();
         let mut members: Vec<(u32, u32, u32)> = Vec::new();
         for &t in &list {
             let w = self.tri_weld(t);
             if w.iter().any(moved) {
+                let v = self.corners(t);
                 for (k, &wk) in w.iter().enumerate() {
-                    sums.entry(wk).or_insert(DVec3::ZERO);
-                    members.push((t.tile, self.corners(t)[k], wk));
+                    if has.insert(wk) {
+                        if sums.len() <= wk as usize {
+                            sums.resize(wk as usize + 1, DVec3::ZERO);
+                        }
+                        sums[wk as usize] = DVec3::ZERO;
+                        keys.push(wk);
+                    }
+                    members.push((t.tile, v[k], wk));
                 }
             }
         }
-        if sums.is_empty() {
+        if keys.is_empty() {
+            self.scratch.known_list = list;
+            self.scratch.nsum = sums;
+            self.scratch.nset = has;
+            self.scratch.nlist = keys;
             return;
         }
         let face = |p: [DVec3; 3]| (p[1] - p[0]).cross(p[2] - p[0]);
         for &t in &list {
             let w = self.tri_weld(t);
-            if w.iter().any(|x| sums.contains_key(x)) {
+            if w.iter().any(|&x| has.contains(x)) {
                 let n = face(self.tri_pos(t));
                 for wk in w {
-                    if let Some(s) = sums.get_mut(&wk) {
-                        *s += n;
+                    if has.contains(wk) {
+                        sums[wk as usize] += n;
                     }
                 }
             }
         }
+        self.scratch.known_list = list;
         // Vertices outside the query square may have triangles this crater never saw.
-        let mut outside: Vec<u32> = sums
-            .keys()
+        let mut outside: Vec<u32> = keys
+            .iter()
             .copied()
             .filter(|&w| {
                 let p = self.up.horizontal(self.scratch.weld.reps[w as usize]);
@@ -920,16 +1082,13 @@ impl Ground {
                 }
                 let tw = self.tri_weld(t);
                 if let Some(k) = tw.iter().position(|&x| x == w) {
-                    let n = face(self.tri_pos(t));
-                    if let Some(s) = sums.get_mut(&w) {
-                        *s += n;
-                    }
+                    sums[w as usize] += face(self.tri_pos(t));
                     members.push((t.tile, self.corners(t)[k], w));
                 }
             }
         }
-        for (tile, v, w) in members {
-            let n = sums[&w];
+        for &(tile, v, w) in &members {
+            let n = sums[w as usize];
             if let Some(normals) = &mut self.tiles[tile as usize].mesh.normals {
                 if let Some(unit) = n.try_normalize() {
                     normals[v as usize] = unit.as_vec3();
@@ -938,5 +1097,8 @@ impl Ground {
                 }
             }
         }
+        self.scratch.nsum = sums;
+        self.scratch.nset = has;
+        self.scratch.nlist = keys;
     }
 }
