@@ -228,9 +228,12 @@ pub fn repair_fracture(data: &[u8]) {
                 );
                 total += f.mass.volume;
             }
+            // Relative to the solid, with a floor at the soup's own scale (a flat soup
+            // has a solid of rounding-size volume and may give no fragment at all).
             let v = r.report.solid_volume;
+            let scale = mesh.area().max(1e-12).powf(1.5);
             assert!(
-                (total - v).abs() <= 1e-6 * v.abs().max(1e-12),
+                (total - v).abs() <= 1e-6 * v.abs() + 1e-12 * scale,
                 "fragment volumes {total} do not add up to the solid fractured, {v}"
             );
         }
