@@ -321,15 +321,7 @@ impl Builder {
     }
 
     fn material(&mut self, name: &str) -> SurfaceId {
-        let i = self
-            .materials
-            .iter()
-            .position(|m| m == name)
-            .unwrap_or_else(|| {
-                self.materials.push(name.to_string());
-                self.materials.len() - 1
-            });
-        SurfaceId::exterior(i as u32)
+        super::intern_material(&mut self.materials, name)
     }
 
     fn vertex(&mut self, id: u64, p: DVec3) -> u32 {

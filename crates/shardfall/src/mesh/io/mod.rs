@@ -334,3 +334,13 @@ fn fan(polygon: &[u32], out: &mut Vec<[u32; 3]>) {
         out.push([polygon[0], polygon[i], polygon[i + 1]]);
     }
 }
+
+/// The exterior surface id of material `name`, added to `materials` if new (readers
+/// number materials in order of first use).
+fn intern_material(materials: &mut Vec<String>, name: &str) -> crate::mesh::SurfaceId {
+    let i = materials.iter().position(|m| m == name).unwrap_or_else(|| {
+        materials.push(name.to_string());
+        materials.len() - 1
+    });
+    crate::mesh::SurfaceId::exterior(i as u32)
+}

@@ -48,15 +48,7 @@ impl Object {
     }
 
     fn material(&mut self, name: &str) -> SurfaceId {
-        let i = self
-            .materials
-            .iter()
-            .position(|m| m == name)
-            .unwrap_or_else(|| {
-                self.materials.push(name.to_string());
-                self.materials.len() - 1
-            });
-        SurfaceId::exterior(i as u32)
+        super::intern_material(&mut self.materials, name)
     }
 
     fn into_node(self, stem: &str) -> LoadedNode {
