@@ -31,6 +31,7 @@ pub mod object;
 pub mod pattern;
 pub mod placement;
 pub mod repair;
+pub mod scene;
 pub mod shell;
 pub mod terrain;
 pub mod winding;
