@@ -6,7 +6,7 @@
 //! classification file that maps node or material name patterns to a [`TerrainInfo`],
 //! or from code. Objects without one are static scenery: written back, never destroyed.
 
-use glam::DVec3;
+use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::Mesh;
@@ -126,6 +126,19 @@ pub struct ScenePart {
     /// Set on a part whose own node (or the classification) says what it is, e.g. the
     /// `tree_leaf` node of a tree; `None` inherits the object's.
     pub info: Option<TerrainInfo>,
+    /// Where the geometry came from, when it is an instance of shared source geometry (a
+    /// glTF mesh used by several nodes): caches (the tree split) key on it.
+    pub source: Option<SourceMesh>,
+}
+
+/// The identity of shared source geometry and the transform that placed this instance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SourceMesh {
+    /// Identifies the source geometry: equal keys mean equal geometry before `to_world`
+    /// (the loader hashes the file's content with the glTF mesh index).
+    pub key: u64,
+    /// Source frame → world: `part.mesh` is the source geometry transformed by this.
+    pub to_world: DAffine3,
 }
 
 /// One level of detail of an object: its parts, most detailed level first.
@@ -162,6 +175,7 @@ impl SceneObject {
                     name: name.clone(),
                     mesh,
                     info: None,
+                    source: None,
                 }],
             }],
             name,
