@@ -174,14 +174,24 @@ pub fn run(a: &CraterArgs) -> anyhow::Result<()> {
         .map(|((node, tile), &hit)| {
             let mut attributes: VertexAttributes = node.attributes;
             let mut extras = node.extras.unwrap_or(Value::Null);
+            if !extras.is_object() {
+                extras = if extras.is_null() {
+                    json!({})
+                } else {
+                    json!({ "extras": extras })
+                };
+            }
+            extras["shardfall"] = json!({
+                "source": node.name,
+                "terrain": "ground",
+                "released": Value::Null,
+                "volume": Value::Null,
+            });
             if hit {
                 attributes.insert(
                     DISPLACEMENT_ATTRIBUTE.into(),
                     tile.displacement.iter().map(|&d| d as f32).collect(),
                 );
-                if !extras.is_object() {
-                    extras = json!({});
-                }
                 extras["shardfall_ground"] = json!({ "up": a.up.name() });
             }
             OutputNode {

@@ -70,6 +70,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             &outcome.set,
             &format!("{name}/"),
             Some(name),
+            "building",
             |centroid| (centroid - BLAST).normalize_or_zero() * EXPLODE,
         ));
         let timings = Timings {

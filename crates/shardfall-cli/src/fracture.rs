@@ -150,11 +150,13 @@ pub fn cut(
 }
 
 /// One glb node per fragment, `<prefix>fragment_<k>`, extras
-/// `{"shardfall": {"cell", "source", "volume"}}` (`source` only when given).
+/// `{"shardfall": {"cell", "source", "terrain", "released", "volume"}}` (`source` only
+/// when given).
 pub fn fragment_nodes(
     set: &FragmentSet,
     prefix: &str,
     source: Option<&str>,
+    terrain: &str,
     offset: impl Fn(DVec3) -> DVec3,
 ) -> Vec<OutputNode> {
     set.fragments
@@ -163,7 +165,7 @@ pub fn fragment_nodes(
         .map(|(k, f)| OutputNode {
             name: format!("{prefix}fragment_{k}"),
             mesh: f.mesh.clone().translated(offset(f.mass.centroid)),
-            extras: report::fragment_extras(f, source),
+            extras: report::fragment_extras(f, source, terrain),
             attributes: Default::default(),
         })
         .collect()
@@ -293,10 +295,12 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
     for (node, hit) in nodes.into_iter().zip(hit) {
         if !hit {
             untouched.push(node.name.clone());
+            let closed = shardfall::mesh::Topology::new(&node.mesh).is_closed();
+            let volume = closed.then(|| node.mesh.signed_volume());
             out.push(OutputNode {
+                extras: report::untouched_extras(&node.name, node.extras, volume),
                 name: node.name,
                 mesh: node.mesh,
-                extras: node.extras.unwrap_or(Value::Null),
                 attributes: node.attributes,
             });
             continue;
@@ -325,6 +329,9 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
             &r.set,
             &format!("{}/", node.name),
             Some(&node.name),
+            report::terrain_of(node.extras.as_ref())
+                .as_deref()
+                .unwrap_or("building"),
             |_| DVec3::ZERO,
         ));
         let base = first as u32;

@@ -105,12 +105,45 @@ pub fn fracture(
 }
 
 /// The glb extras of a fragment: `{"shardfall": {"cell": i, "source": "<node>",
-/// "volume": v}}` (`source` when known).
-pub fn fragment_extras(f: &Fragment, source: Option<&str>) -> Value {
-    match source {
-        Some(s) => json!({ "shardfall": { "cell": f.cell, "source": s, "volume": f.mass.volume } }),
-        None => json!({ "shardfall": { "cell": f.cell, "volume": f.mass.volume } }),
+/// "terrain": "<type>", "released": null, "volume": v}}` (`source` when known). A
+/// fragment written by `fracture` or `demo` has not been released: it rests where it was cut.
+pub fn fragment_extras(f: &Fragment, source: Option<&str>, terrain: &str) -> Value {
+    let mut v = json!({ "cell": f.cell, "terrain": terrain, "released": Value::Null, "volume": f.mass.volume });
+    if let Some(s) = source {
+        v["source"] = json!(s);
     }
+    json!({ "shardfall": v })
+}
+
+/// The extras of a node written back unchanged: its own extras with
+/// `{"shardfall": {"source": "<node>", "terrain": <type or null>, "released": null,
+/// "volume": v}}` merged in (`volume` only for a closed mesh, else null).
+pub fn untouched_extras(name: &str, extras: Option<Value>, volume: Option<f64>) -> Value {
+    let mut extras = match extras {
+        Some(Value::Object(m)) => Value::Object(m),
+        Some(other) => json!({ "extras": other }),
+        None => json!({}),
+    };
+    let terrain = terrain_of(Some(&extras)).map_or(Value::Null, |t| json!(t));
+    let mut info = match extras.get("shardfall") {
+        Some(Value::Object(m)) => Value::Object(m.clone()),
+        _ => json!({}),
+    };
+    info["source"] = json!(name);
+    info["terrain"] = terrain;
+    info["released"] = Value::Null;
+    info["volume"] = volume.map_or(Value::Null, |v| json!(v));
+    extras["shardfall"] = info;
+    extras
+}
+
+/// The terrain type a node's extras give (`shardfall.terrain`), if any.
+pub fn terrain_of(extras: Option<&Value>) -> Option<String> {
+    extras?
+        .get("shardfall")?
+        .get("terrain")?
+        .as_str()
+        .map(str::to_string)
 }
 
 /// What `fracture` knows about its objects, for [`fracture_objects`].
