@@ -23,6 +23,7 @@
 //! generalized winding numbers and [`shell`] thickens surfaces into closed plates. See
 //! `ARCHITECTURE.md` for the invariants each stage keeps.
 
+pub mod backend;
 pub mod clip;
 pub mod fragment;
 pub mod math;
