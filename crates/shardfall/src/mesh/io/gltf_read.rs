@@ -9,7 +9,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::{DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
+use glam::{DAffine3, DMat3, DMat4, DQuat, DVec3, Vec2, Vec3};
 use gltf::json::accessor::{ComponentType, Type};
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
@@ -75,30 +75,7 @@ pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>,
         buffers: &buffers,
     };
 
-    // Roots: the default scene, else every scene, else every node that is nobody's child.
-    let roots: Vec<usize> = match root.scene {
-        Some(scene) => {
-            let scene = root
-                .scenes
-                .get(scene.value())
-                .ok_or_else(|| err("the default scene does not exist"))?;
-            scene.nodes.iter().map(|n| n.value()).collect()
-        }
-        None if !root.scenes.is_empty() => root
-            .scenes
-            .iter()
-            .flat_map(|s| s.nodes.iter().map(|n| n.value()))
-            .collect(),
-        None => {
-            let mut is_child = vec![false; root.nodes.len()];
-            for c in root.nodes.iter().flat_map(|n| n.children.iter().flatten()) {
-                if let Some(flag) = is_child.get_mut(c.value()) {
-                    *flag = true;
-                }
-            }
-            (0..is_child.len()).filter(|&i| !is_child[i]).collect()
-        }
-    };
+    let roots = scene_roots(&root)?;
 
     let mut visited = vec![false; root.nodes.len()];
     let mut out = Vec::new();
@@ -146,6 +123,287 @@ pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>,
         });
     }
     Ok(out)
+}
+
+/// One node of a glTF scene graph, with or without a mesh, as
+/// [`read_gltf_hierarchy`](super::read_gltf_hierarchy) returns it.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct GltfNode {
+    /// The node's index in the file's `nodes` array.
+    pub index: usize,
+    /// The node name, else its mesh's name, else `node_<index>` (as [`LoadedNode::name`]).
+    pub name: String,
+    /// The parent node's index; `None` for a scene root. A coarser level of detail
+    /// ([`lod_of`](Self::lod_of)) has the parent of the node it stands in for.
+    pub parent: Option<usize>,
+    /// Child node indices, in file order (only children that are part of the hierarchy).
+    pub children: Vec<usize>,
+    /// Node frame → world: the product of the local transforms from the scene root.
+    pub world: DAffine3,
+    /// The node's extras, parsed.
+    pub extras: Option<serde_json::Value>,
+    /// The glTF mesh the node instances; several nodes may share one.
+    pub mesh_index: Option<usize>,
+    /// That mesh's triangles in world coordinates (`world` applied, validated); `None`
+    /// without a mesh or when the mesh has no triangles.
+    pub mesh: Option<Mesh>,
+    /// Custom `SCALAR` float vertex attributes of `mesh` (as [`LoadedNode::attributes`]).
+    pub attributes: VertexAttributes,
+    /// `extensions.MSFT_lod.ids`: the nodes holding coarser levels of detail of this
+    /// node, most detailed first (this node is the finest level).
+    pub lods: Vec<usize>,
+    /// Set on a node reached only as a coarser level of detail of another node (listed
+    /// in that node's `MSFT_lod` and not placed in the scene): that node's index.
+    pub lod_of: Option<usize>,
+}
+
+/// The scene graph of a glTF file: every node reachable from the scene roots or as an
+/// `MSFT_lod` level, in depth-first pre-order (a node before its children, children in
+/// file order, coarser levels of detail after the node's children).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct GltfHierarchy {
+    /// The nodes, in pre-order.
+    pub nodes: Vec<GltfNode>,
+    /// The scene root node indices, in order.
+    pub roots: Vec<usize>,
+    /// The default scene's name (else the only scene's), when it has one.
+    pub scene_name: Option<String>,
+    /// A 64-bit FNV-1a hash of the JSON and every buffer: equal for equal content.
+    pub content_hash: u64,
+    position: HashMap<usize, usize>,
+}
+
+impl GltfHierarchy {
+    /// The node with glTF index `index`, if it is part of the hierarchy.
+    #[must_use]
+    pub fn node(&self, index: usize) -> Option<&GltfNode> {
+        self.position.get(&index).map(|&p| &self.nodes[p])
+    }
+
+    /// The position in [`nodes`](Self::nodes) of the node with glTF index `index`.
+    #[must_use]
+    pub fn position(&self, index: usize) -> Option<usize> {
+        self.position.get(&index).copied()
+    }
+
+    /// Identifies glTF mesh `mesh_index` of this file: a hash of the content hash and
+    /// the index, so nodes instancing one mesh get one key and equal files equal keys.
+    #[must_use]
+    pub fn mesh_key(&self, mesh_index: usize) -> u64 {
+        fnv1a(
+            fnv1a(FNV_OFFSET, &self.content_hash.to_le_bytes()),
+            &(mesh_index as u64).to_le_bytes(),
+        )
+    }
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+fn fnv1a(mut hash: u64, bytes: &[u8]) -> u64 {
+    for &b in bytes {
+        hash ^= u64::from(b);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    hash
+}
+
+/// Just `nodes[i].extensions.MSFT_lod.ids`: the `gltf` crate drops extensions it does
+/// not know unless its `extensions` feature is on, so they are read here.
+#[derive(serde::Deserialize)]
+struct LodDoc {
+    #[serde(default)]
+    nodes: Vec<LodNode>,
+}
+
+#[derive(serde::Deserialize)]
+struct LodNode {
+    #[serde(default)]
+    extensions: Option<LodExtensions>,
+}
+
+#[derive(serde::Deserialize)]
+struct LodExtensions {
+    #[serde(rename = "MSFT_lod", default)]
+    msft_lod: Option<MsftLod>,
+}
+
+#[derive(serde::Deserialize)]
+struct MsftLod {
+    #[serde(default)]
+    ids: Vec<usize>,
+}
+
+/// `MSFT_lod` ids per node (empty when the file does not mention the extension).
+fn msft_lods(json: &[u8], count: usize) -> Result<Vec<Vec<usize>>, IoError> {
+    if !json.windows(8).any(|w| w == b"MSFT_lod") {
+        return Ok(vec![Vec::new(); count]);
+    }
+    let doc: LodDoc = serde_json::from_slice(json)
+        .map_err(|e| err(format!("invalid MSFT_lod extension: {e}")))?;
+    let mut out: Vec<Vec<usize>> = doc
+        .nodes
+        .into_iter()
+        .map(|n| {
+            n.extensions
+                .and_then(|e| e.msft_lod)
+                .map_or_else(Vec::new, |l| l.ids)
+        })
+        .collect();
+    out.resize(count, Vec::new());
+    for (i, ids) in out.iter().enumerate() {
+        if let Some(&bad) = ids.iter().find(|&&id| id >= count || id == i) {
+            return Err(err(format!(
+                "node {i}: MSFT_lod names node {bad}, which is not another node of the file"
+            )));
+        }
+    }
+    Ok(out)
+}
+
+pub(super) fn read_hierarchy(bytes: &[u8], base: Option<&Path>) -> Result<GltfHierarchy, IoError> {
+    let (json, blob) = split_glb(bytes)?;
+    let root = Root::from_slice(json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    let buffers = load_buffers(&root, base, blob)?;
+    let lods = msft_lods(json, root.nodes.len())?;
+    let reader = Accessors {
+        root: &root,
+        buffers: &buffers,
+    };
+    let roots = scene_roots(&root)?;
+    let scene_name = match root.scene {
+        Some(s) => root.scenes.get(s.value()).and_then(|s| s.name.clone()),
+        None if root.scenes.len() == 1 => root.scenes[0].name.clone(),
+        None => None,
+    };
+    let mut content_hash = fnv1a(FNV_OFFSET, json);
+    for buffer in &buffers {
+        content_hash = fnv1a(content_hash, buffer);
+    }
+
+    // Each mesh is read once, however many nodes instance it.
+    let mut meshes: HashMap<usize, (Mesh, VertexAttributes)> = HashMap::new();
+    let mut visited = vec![false; root.nodes.len()];
+    let mut nodes: Vec<GltfNode> = Vec::new();
+    let mut position = HashMap::new();
+    // (node, parent, parent's world, lod_of); the same traversal as `read`, plus the
+    // MSFT_lod levels, which take the place of their node under its parent.
+    let mut stack: Vec<(usize, Option<usize>, DMat4, Option<usize>)> = roots
+        .iter()
+        .rev()
+        .map(|&i| (i, None, DMat4::IDENTITY, None))
+        .collect();
+    while let Some((i, parent, parent_world, lod_of)) = stack.pop() {
+        let node = root
+            .nodes
+            .get(i)
+            .ok_or_else(|| err(format!("node {i} does not exist")))?;
+        if std::mem::replace(&mut visited[i], true) {
+            continue;
+        }
+        let world = parent_world * local_transform(node);
+        for &l in lods[i].iter().rev() {
+            stack.push((l, parent, parent_world, Some(i)));
+        }
+        for c in node.children.iter().flatten().rev() {
+            stack.push((c.value(), Some(i), world, None));
+        }
+        let mut mesh = None;
+        let mut attributes = VertexAttributes::new();
+        let mut mesh_name = None;
+        if let Some(mesh_index) = node.mesh {
+            let m = mesh_index.value();
+            let gmesh = root
+                .meshes
+                .get(m)
+                .ok_or_else(|| err(format!("node {i} uses mesh {m} which does not exist")))?;
+            mesh_name = gmesh.name.clone();
+            let (source, attrs) = match meshes.entry(m) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(read_mesh(&reader, m, gmesh)?)
+                }
+            };
+            if !source.indices.is_empty() {
+                let mut placed = source.clone();
+                transform_mesh(&mut placed, world);
+                placed.validate()?;
+                mesh = Some(placed);
+                attributes = attrs.clone();
+            }
+        }
+        let name = node
+            .name
+            .clone()
+            .or(mesh_name)
+            .unwrap_or_else(|| format!("node_{i}"));
+        let extras = node
+            .extras
+            .as_ref()
+            .and_then(|raw| serde_json::from_str(raw.get()).ok());
+        position.insert(i, nodes.len());
+        nodes.push(GltfNode {
+            index: i,
+            name,
+            parent,
+            children: Vec::new(),
+            world: DAffine3::from_mat4(world),
+            extras,
+            mesh_index: node.mesh.map(|m| m.value()),
+            mesh,
+            attributes,
+            lods: lods[i].clone(),
+            lod_of,
+        });
+    }
+    // Children lists: only nodes actually placed under this parent (a node listed by two
+    // parents belongs to the first one reached).
+    for p in 0..nodes.len() {
+        if nodes[p].lod_of.is_some() {
+            continue;
+        }
+        if let Some(parent) = nodes[p].parent {
+            let index = nodes[p].index;
+            if let Some(&q) = position.get(&parent) {
+                nodes[q].children.push(index);
+            }
+        }
+    }
+    Ok(GltfHierarchy {
+        nodes,
+        roots,
+        scene_name,
+        content_hash,
+        position,
+    })
+}
+
+/// Roots: the default scene, else every scene, else every node that is nobody's child.
+fn scene_roots(root: &Root) -> Result<Vec<usize>, IoError> {
+    Ok(match root.scene {
+        Some(scene) => {
+            let scene = root
+                .scenes
+                .get(scene.value())
+                .ok_or_else(|| err("the default scene does not exist"))?;
+            scene.nodes.iter().map(|n| n.value()).collect()
+        }
+        None if !root.scenes.is_empty() => root
+            .scenes
+            .iter()
+            .flat_map(|s| s.nodes.iter().map(|n| n.value()))
+            .collect(),
+        None => {
+            let mut is_child = vec![false; root.nodes.len()];
+            for c in root.nodes.iter().flat_map(|n| n.children.iter().flatten()) {
+                if let Some(flag) = is_child.get_mut(c.value()) {
+                    *flag = true;
+                }
+            }
+            (0..is_child.len()).filter(|&i| !is_child[i]).collect()
+        }
+    })
 }
 
 fn local_transform(node: &gltf::json::Node) -> DMat4 {
@@ -625,5 +883,36 @@ impl Accessors<'_> {
             }
         }
         Ok(out)
+    }
+}
+
+impl GltfHierarchy {
+    /// A hierarchy of root nodes without children, one per node a flat format reader
+    /// returned (meshes already in world coordinates; mesh index = position).
+    pub(crate) fn flat(loaded: Vec<LoadedNode>, bytes: &[u8]) -> GltfHierarchy {
+        let nodes: Vec<GltfNode> = loaded
+            .into_iter()
+            .enumerate()
+            .map(|(i, n)| GltfNode {
+                index: i,
+                name: n.name,
+                parent: None,
+                children: Vec::new(),
+                world: DAffine3::IDENTITY,
+                extras: n.extras,
+                mesh_index: Some(i),
+                mesh: Some(n.mesh),
+                attributes: n.attributes,
+                lods: Vec::new(),
+                lod_of: None,
+            })
+            .collect();
+        GltfHierarchy {
+            roots: (0..nodes.len()).collect(),
+            position: (0..nodes.len()).map(|i| (i, i)).collect(),
+            nodes,
+            scene_name: None,
+            content_hash: fnv1a(FNV_OFFSET, bytes),
+        }
     }
 }

@@ -32,6 +32,7 @@ mod text;
 
 pub use cityjson::CityJsonStats;
 pub use glb_write::{glb_bytes, write_glb, OutputNode};
+pub use gltf_read::{GltfHierarchy, GltfNode};
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -283,6 +284,44 @@ pub fn load_merged(path: &Path) -> Result<Mesh, IoError> {
 pub fn read_cityjson(bytes: &[u8]) -> Result<(Vec<LoadedNode>, CityJsonStats), IoError> {
     let (nodes, stats) = cityjson::read(bytes)?;
     Ok((finish(nodes, Path::new("cityjson"))?, stats))
+}
+
+/// Reads the scene graph of the glTF file (`.glb` or `.gltf`) at `path`: every node,
+/// with or without a mesh, with its parent, world transform, extras and `MSFT_lod`
+/// levels ([`GltfHierarchy`]). [`load`] flattens the same file to its mesh nodes.
+///
+/// # Errors
+/// [`IoError::UnknownFormat`] when the extension is not `.glb` or `.gltf`,
+/// [`IoError::Io`] when the file or an external buffer cannot be read, [`IoError::Gltf`]
+/// for an invalid document (including an `MSFT_lod` naming a missing node), and
+/// [`IoError::Mesh`] for unusable geometry. A file without meshes is not an error.
+pub fn load_gltf_hierarchy(path: &Path) -> Result<GltfHierarchy, IoError> {
+    if !matches!(Format::from_path(path), Some(Format::Glb | Format::Gltf)) {
+        return Err(IoError::UnknownFormat {
+            path: path.to_path_buf(),
+        });
+    }
+    let bytes = std::fs::read(path).map_err(|source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let base = path.parent().map(|p| {
+        if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        }
+    });
+    gltf_read::read_hierarchy(&bytes, base)
+}
+
+/// [`load_gltf_hierarchy`] for bytes already in memory (GLB, or glTF JSON with embedded
+/// buffers; external buffers need [`load_gltf_hierarchy`]).
+///
+/// # Errors
+/// As [`load_gltf_hierarchy`], without the file-system errors.
+pub fn read_gltf_hierarchy(bytes: &[u8]) -> Result<GltfHierarchy, IoError> {
+    gltf_read::read_hierarchy(bytes, None)
 }
 
 fn load_impl(
