@@ -3,14 +3,64 @@
 //! Shardfall does not read engine tags. An object's [`TerrainType`] and destruction
 //! [`Material`] come from glTF node extras (`{"shardfall": {"terrain": "building",
 //! "material": "concrete", "density": 2400}}`, inherited by child nodes), from a
-//! classification file that maps node or material name patterns to a [`TerrainInfo`],
-//! or from code. Objects without one are static scenery: written back, never destroyed.
+//! classification file that maps node or material name patterns to a [`TerrainInfo`]
+//! ([`Classification`]), or from code. Objects without one are static scenery: written
+//! back, never destroyed.
+//!
+//! # How [`load`] turns nodes into objects
+//!
+//! - **Tags.** A node is tagged by its `extras.shardfall` (`material` and `density`
+//!   optional, defaults from the terrain type), else — only when it is not inside an
+//!   object already — by the first matching [`Classification`] rule. Extras win over rules.
+//! - **Objects and inheritance.** A node tagged `ground`, `building` or `lod_tree` starts
+//!   an object named after it; its untagged descendants are the object's parts and inherit
+//!   its info (`part.info == None`). Rules are not applied inside an object, except to
+//!   classify the primitives of a tree (below).
+//! - **Tagged descendants.** A descendant whose extras say `tree_wood` or `tree_leaf` is a
+//!   part with `info: Some(..)`, and its untagged descendants inherit that. A descendant
+//!   whose extras say `ground`, `building` or `lod_tree` starts an object of its own (with
+//!   its own subtree): a building inside a building breaks on its own, with its own
+//!   material and mass.
+//! - **Trees by material.** In a `lod_tree` object, the primitives of every part not
+//!   tagged as a tree part by its extras are classified by the rules: the first
+//!   `tree_wood` or `tree_leaf` rule matching the node name and the primitive's material. When
+//!   one node's primitives fall into different classes, each material becomes its own
+//!   part, `<node>/<material>`.
+//! - **Loose tree parts.** `tree_wood`/`tree_leaf` nodes outside any object (a tree
+//!   exported as `branches` and `leaves` at the file's root) are grouped per parent into
+//!   one `lod_tree` object named after the parent, or at the root after the scene (else
+//!   the file stem).
+//! - **LODs.** Children of an object's root named `<x>_LOD<n>` (also `-LOD<n>`, `LOD<n>`,
+//!   any case) are its levels, sorted by `n`; the root's own mesh and its other children
+//!   are in every level. A node with `MSFT_lod` starts an object (inheriting the info
+//!   around it, or scenery) whose first level is the node with its subtree and whose
+//!   coarser levels are the nodes its `ids` name. Sibling objects `<x>_LOD0`, `<x>_LOD1`, …
+//!   with the same parent and info become one object `<x>`. Levels without geometry and
+//!   objects without geometry are dropped.
+//! - **Scenery.** An untagged mesh node outside every object is a scenery object
+//!   (`info: None`) of that node alone; its children are considered on their own.
+//! - **Sources.** Every part has `source: Some(..)`: the key hashes the file content with
+//!   the glTF mesh index (nodes instancing one mesh share it; a part split by material
+//!   also hashes the material name), `to_world` is the node's world transform. An
+//!   object's `extras` are its node's, as read.
+//!
+//! Objects come in the order of their first node in a depth-first walk of the file.
 
 use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::Mesh;
 use crate::pattern::Material;
+
+mod classify;
+mod error;
+#[cfg(feature = "io")]
+mod load;
+
+pub use classify::{glob_match, tag_from_extras, ClassRule, Classification, MAX_DENSITY};
+pub use error::SceneError;
+#[cfg(feature = "io")]
+pub use load::{from_bytes, from_hierarchy, load};
 
 /// What an object is, for destruction (the paper's `TerrainInformation`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
