@@ -244,6 +244,30 @@ fn hierarchy_keeps_every_node_with_parents_transforms_and_lods() {
 }
 
 #[test]
+fn hierarchy_meshes_are_what_load_flattens() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/tests");
+    for file in ["hierarchy_embedded.gltf", "hierarchy_external.gltf"] {
+        let path = dir.join(file);
+        let flat = shardfall::mesh::io::load(&path).unwrap();
+        let h = shardfall::mesh::io::load_gltf_hierarchy(&path).unwrap();
+        let with_mesh: Vec<_> = h.nodes.iter().filter(|n| n.mesh.is_some()).collect();
+        assert_eq!(with_mesh.len(), flat.len(), "{file}");
+        for (n, f) in with_mesh.iter().zip(&flat) {
+            assert_eq!(
+                (&n.name, n.mesh.as_ref().unwrap()),
+                (&f.name, &f.mesh),
+                "{file}"
+            );
+            assert_eq!(n.extras, f.extras);
+        }
+        assert!(
+            h.nodes.len() > flat.len(),
+            "{file}: the mesh-less root is kept"
+        );
+    }
+}
+
+#[test]
 fn hierarchy_rejects_msft_lod_naming_a_missing_node() {
     let mut b = GlbBuilder::default();
     let m = b.mesh(&[("a", [0.0; 3])]);
@@ -487,6 +511,11 @@ fn eztree_trees_are_one_tree_with_wood_and_leaf_parts() {
         assert_eq!(scene.objects.len(), 1);
         assert_eq!(scene.objects[0].info.unwrap().terrain, TerrainType::LodTree);
         assert_eq!(terrain(&scene.objects[0], 0, "tree-beech"), None);
+    }
+    // No node or material names to go by: scenery.
+    if let Some(path) = require_data("trees/tree_cc0_trunk_leafcards.glb") {
+        let scene = scene::load(&path, Some(&classes)).unwrap();
+        assert!(scene.objects.iter().all(|o| o.info.is_none()));
     }
 }
 
