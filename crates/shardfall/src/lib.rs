@@ -25,6 +25,7 @@
 
 pub mod clip;
 pub mod fragment;
+pub mod graph;
 pub mod math;
 pub mod mesh;
 pub mod object;
