@@ -6,9 +6,12 @@
 //! bonds the fragments of a re-fractured piece to the old neighbours of that piece (their
 //! shared faces are coplanar caps, cut differently on each side).
 //!
-//! Candidate triangle pairs come from a bounding-volume hierarchy over the triangles of
-//! one mesh, queried with the (tolerance-grown) box of each triangle of the other:
-//! `O((n + m) log m + k)` for `k` pairs whose boxes overlap.
+//! Candidate triangle pairs come from walking two bounding-volume hierarchies (one per
+//! mesh, over the tolerance-grown triangle boxes) against each other: building them costs
+//! `O(n log n)` per mesh, the walk about `O(k + s log n)` for `k` triangle pairs whose
+//! boxes overlap and `s` triangles near the other mesh.
+
+use std::collections::HashMap;
 
 use glam::{DVec2, DVec3};
 
@@ -87,8 +90,7 @@ pub fn contact_area_with(a: &Mesh, b: &Mesh, options: &ContactOptions) -> f64 {
     let tol = tolerance(options);
     let a = Prepared::new(a, options.caps_only, tol);
     let b = Prepared::new(b, options.caps_only, tol);
-    let mut stack = Vec::new();
-    a.area_against(&b, &Bvh::new(&b.tris), tol, &mut stack)
+    a.area_against(&b, tol, &mut Vec::new())
 }
 
 /// Every pair `(i, j, area)` of `pieces[i]` and `others[j]` with a contact area
@@ -115,24 +117,28 @@ pub fn contact_bonds_with(
     options: &ContactOptions,
 ) -> Vec<(usize, usize, f64)> {
     let tol = tolerance(options);
-    let pieces_prep: Vec<Prepared> = pieces
-        .iter()
-        .map(|m| Prepared::new(m, options.caps_only, tol))
-        .collect();
-    let others_prep: Vec<Prepared> = others
-        .iter()
-        .map(|m| Prepared::new(m, options.caps_only, tol))
-        .collect();
-    let mut trees: Vec<Option<Bvh>> = others.iter().map(|_| None).collect();
+    // Each distinct mesh is prepared once, even when it is in both slices. The map is only
+    // looked up, never iterated, so addresses cannot reach the result.
+    let mut prepared: Vec<Prepared> = Vec::new();
+    let mut by_address: HashMap<*const Mesh, usize> = HashMap::new();
+    let mut slot = |m: &Mesh| {
+        *by_address.entry(std::ptr::from_ref(m)).or_insert_with(|| {
+            prepared.push(Prepared::new(m, options.caps_only, tol));
+            prepared.len() - 1
+        })
+    };
+    let piece_slots: Vec<usize> = pieces.iter().map(|m| slot(m)).collect();
+    let other_slots: Vec<usize> = others.iter().map(|m| slot(m)).collect();
     let mut stack = Vec::new();
     let mut out = Vec::new();
-    for (i, p) in pieces_prep.iter().enumerate() {
-        for (j, o) in others_prep.iter().enumerate() {
-            if std::ptr::eq(pieces[i], others[j]) || !overlaps(p.lo, p.hi, o.lo, o.hi) {
+    for (i, &pi) in piece_slots.iter().enumerate() {
+        let p = &prepared[pi];
+        for (j, &oj) in other_slots.iter().enumerate() {
+            let o = &prepared[oj];
+            if pi == oj || !overlaps(p.lo, p.hi, o.lo, o.hi) {
                 continue;
             }
-            let tree = trees[j].get_or_insert_with(|| Bvh::new(&o.tris));
-            let area = p.area_against(o, tree, tol, &mut stack);
+            let area = p.area_against(o, tol, &mut stack);
             if area > 0.0 {
                 out.push((i, j, area));
             }
@@ -160,12 +166,13 @@ struct Tri {
     hi: DVec3,
 }
 
-/// A mesh's usable triangles (finite, non-degenerate, in range, caps when asked) and
-/// their overall box.
+/// A mesh's usable triangles (finite, non-degenerate, in range, caps when asked), their
+/// overall box and their hierarchy.
 struct Prepared {
     tris: Vec<Tri>,
     lo: DVec3,
     hi: DVec3,
+    bvh: Bvh,
 }
 
 impl Prepared {
@@ -201,20 +208,52 @@ impl Prepared {
                 hi: thi,
             });
         }
-        Prepared { tris, lo, hi }
+        let bvh = Bvh::new(&tris);
+        Prepared { tris, lo, hi, bvh }
     }
 
-    /// Contact area of these triangles against `other` (whose hierarchy is `tree`), summed
-    /// in triangle order, then in the tree's (fixed) traversal order.
-    fn area_against(&self, other: &Prepared, tree: &Bvh, tol: f64, stack: &mut Vec<u32>) -> f64 {
+    /// Contact area of these triangles against `other`, summed in the (fixed) order of
+    /// a walk of both hierarchies at once.
+    fn area_against(&self, other: &Prepared, tol: f64, stack: &mut Vec<(u32, u32)>) -> f64 {
+        let (a, b) = (&self.bvh, &other.bvh);
+        if a.nodes.is_empty() || b.nodes.is_empty() {
+            return 0.0;
+        }
         let mut total = 0.0;
-        for t in &self.tris {
-            if !overlaps(t.lo, t.hi, other.lo, other.hi) {
+        stack.clear();
+        stack.push((0, 0));
+        while let Some((i, j)) = stack.pop() {
+            let (na, nb) = (&a.nodes[i as usize], &b.nodes[j as usize]);
+            if !overlaps(na.lo, na.hi, nb.lo, nb.hi) {
                 continue;
             }
-            tree.query(t.lo, t.hi, stack, |k| {
-                total += pair_area(t, &other.tris[k as usize], tol);
-            });
+            // Open the larger inner node (by box diagonal); two leaves: test their pairs.
+            let open_a = match (na.count == 0, nb.count == 0) {
+                (false, false) => {
+                    for &ta in a.leaf(na) {
+                        let ta = &self.tris[ta as usize];
+                        for &tb in b.leaf(nb) {
+                            let tb = &other.tris[tb as usize];
+                            if overlaps(ta.lo, ta.hi, tb.lo, tb.hi) {
+                                total += pair_area(ta, tb, tol);
+                            }
+                        }
+                    }
+                    continue;
+                }
+                (true, false) => true,
+                (false, true) => false,
+                (true, true) => {
+                    (na.hi - na.lo).length_squared() >= (nb.hi - nb.lo).length_squared()
+                }
+            };
+            if open_a {
+                stack.push((na.first + 1, j));
+                stack.push((na.first, j));
+            } else {
+                stack.push((i, nb.first + 1));
+                stack.push((i, nb.first));
+            }
         }
         total
     }
@@ -377,27 +416,8 @@ impl Bvh {
         self.split(left + 1, r, offset + mid, tris);
     }
 
-    /// Calls `visit` with every triangle whose box meets `[lo, hi]`.
-    fn query(&self, lo: DVec3, hi: DVec3, stack: &mut Vec<u32>, mut visit: impl FnMut(u32)) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        stack.clear();
-        stack.push(0);
-        while let Some(n) = stack.pop() {
-            let node = &self.nodes[n as usize];
-            if !overlaps(lo, hi, node.lo, node.hi) {
-                continue;
-            }
-            if node.count == 0 {
-                stack.push(node.first + 1);
-                stack.push(node.first);
-            } else {
-                let first = node.first as usize;
-                for &t in &self.order[first..first + node.count as usize] {
-                    visit(t);
-                }
-            }
-        }
+    /// The triangles of a leaf.
+    fn leaf(&self, node: &Node) -> &[u32] {
+        &self.order[node.first as usize..(node.first + node.count) as usize]
     }
 }

@@ -1,7 +1,8 @@
 //! [`SupportGraph`]: pieces, bonds, anchors, and the incremental release of the pieces
 //! that no longer reach an anchor.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap};
 
 use super::GraphError;
 
@@ -53,8 +54,10 @@ pub struct SupportGraph {
     epoch: u64,
     /// Number of the current (or last) search within all release calls.
     search: u64,
-    /// Scratch: the pieces reached by one search, in the order reached (the BFS queue).
-    queue: Vec<u32>,
+    /// Scratch: the pieces reached by one search.
+    reached: Vec<u32>,
+    /// Scratch: the frontier of one search, lowest `(hint, order reached)` first.
+    frontier: BinaryHeap<Reverse<(u32, u32, u32)>>,
 }
 
 #[derive(Clone, Debug)]
@@ -69,6 +72,10 @@ struct Slot {
     seen: u64,
     /// The release call that last proved this piece supported.
     supported: u64,
+    /// A guess at the number of bonds to the nearest anchor (`u32::MAX`: no idea), which
+    /// steers the searches; never trusted for the result. 0 for anchors, relaxed along
+    /// every new bond; a removal leaves it stale (too low), which only costs time.
+    hint: u32,
 }
 
 /// One connected set of pieces, from [`SupportGraph::islands`].
@@ -119,6 +126,9 @@ impl SupportGraph {
     pub fn set_anchored(&mut self, id: u32, anchored: bool) -> Result<(), GraphError> {
         let s = self.slot(id)?;
         let was = std::mem::replace(&mut self.slots[s as usize].anchored, anchored);
+        if anchored {
+            self.slots[s as usize].hint = 0;
+        }
         if was && !anchored {
             self.mark(s);
         }
@@ -307,15 +317,18 @@ impl SupportGraph {
     /// settled in this call, a breadth-first search runs until it reaches an anchored
     /// piece or one proven supported earlier in the call; then every piece it reached is
     /// proven supported. A search that runs out has walked a whole island without an
-    /// anchor: those pieces are released.
+    /// anchor: those pieces are released. Searches are best-first on a per-piece guess of
+    /// the distance to an anchor (exact for a structure bonded bottom-up, relaxed along
+    /// each new bond, left stale by removals); the guess steers, never decides.
     ///
     /// Cost: `O(k log k)` for `k` seeds, plus the searches. Every piece is expanded by at
     /// most one search per call (a search's pieces end proven supported or released), so
-    /// the searches together cost at most `O(P + B)` over the islands holding the seeds,
-    /// plus `O(log n)` per released piece. Usually far less: a search around a blast in a
-    /// standing structure stops at the nearest anchor or already-proven piece, and the
-    /// rest of the scene is never visited. Adding bonds and anchors cannot cut support off
-    /// and makes no seeds.
+    /// the searches together cost at most `O((P + B) log P)` over the islands holding the
+    /// seeds, plus `O(log n)` per released piece (`n` pieces in the graph). Usually far
+    /// less: a search from beside a blast in a standing structure follows the guesses
+    /// down to the nearest anchor, or to a piece already proven, in about as many steps
+    /// as it is bonds away, and the rest of the scene is never visited. Adding bonds and
+    /// anchors cannot cut support off and makes no seeds.
     pub fn release_unsupported(&mut self) -> Vec<u32> {
         self.epoch += 1;
         let epoch = self.epoch;
@@ -324,7 +337,8 @@ impl SupportGraph {
         seeds.sort_unstable();
         seeds.dedup();
         let mut released = Vec::new();
-        let mut queue = std::mem::take(&mut self.queue);
+        let mut reached = std::mem::take(&mut self.reached);
+        let mut frontier = std::mem::take(&mut self.frontier);
         for &id in &seeds {
             let Some(&s) = self.index.get(&id) else {
                 continue;
@@ -338,34 +352,40 @@ impl SupportGraph {
             let search = self.search;
             slot.seen = search;
             let mut found = slot.anchored;
-            queue.clear();
-            queue.push(s);
-            let mut head = 0;
-            'bfs: while !found && head < queue.len() {
-                let u = queue[head] as usize;
-                head += 1;
+            reached.clear();
+            reached.push(s);
+            frontier.clear();
+            frontier.push(Reverse((slot.hint, 0, s)));
+            // Best-first on the hints: through a standing structure the search heads
+            // straight for the ground instead of flooding everything within that distance.
+            'search: while !found {
+                let Some(Reverse((_, _, u))) = frontier.pop() else {
+                    break;
+                };
+                let u = u as usize;
                 for k in 0..self.slots[u].bonds.len() {
                     let v = self.slots[u].bonds[k].0;
                     let next = &mut self.slots[v as usize];
                     if next.anchored || next.supported == epoch {
                         found = true;
-                        break 'bfs;
+                        break 'search;
                     }
                     if next.seen != search {
                         next.seen = search;
-                        queue.push(v);
+                        frontier.push(Reverse((next.hint, reached.len() as u32, v)));
+                        reached.push(v);
                     }
                 }
             }
             if found {
-                for &u in &queue {
+                for &u in &reached {
                     self.slots[u as usize].supported = epoch;
                 }
             } else {
                 // The island is closed under bonds: all its bonds go with it, counted
                 // once from each end.
                 let mut ends = 0;
-                for &u in &queue {
+                for &u in &reached {
                     let slot = &mut self.slots[u as usize];
                     ends += slot.bonds.len();
                     slot.bonds.clear();
@@ -375,7 +395,8 @@ impl SupportGraph {
                 self.bond_count -= ends / 2;
             }
         }
-        self.queue = queue;
+        self.reached = reached;
+        self.frontier = frontier;
         seeds.clear();
         self.dirty = seeds;
         released.sort_unstable();
@@ -428,6 +449,7 @@ impl SupportGraph {
             slot.id = id;
             slot.anchored = anchored;
             slot.queued = false;
+            slot.hint = if anchored { 0 } else { u32::MAX };
             s
         } else {
             self.slots.push(Slot {
@@ -437,6 +459,7 @@ impl SupportGraph {
                 queued: false,
                 seen: 0,
                 supported: 0,
+                hint: if anchored { 0 } else { u32::MAX },
             });
             (self.slots.len() - 1) as u32
         };
@@ -448,6 +471,9 @@ impl SupportGraph {
 
     /// Bonds two distinct live slots (checked by the caller), summing onto an existing bond.
     fn link(&mut self, sa: u32, sb: u32, area: f64) {
+        let (ha, hb) = (self.slots[sa as usize].hint, self.slots[sb as usize].hint);
+        self.slots[sa as usize].hint = ha.min(hb.saturating_add(1));
+        self.slots[sb as usize].hint = hb.min(ha.saturating_add(1));
         if let Some(bond) = self.slots[sa as usize]
             .bonds
             .iter_mut()
