@@ -418,8 +418,6 @@ fn run(start: &Start, ops: &[Op]) -> Result<(Vec<Vec<u32>>, Snapshot), TestCaseE
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
-
     #[test]
     fn prop_incremental_release_equals_full_recomputation(
         start in arb_start(),
