@@ -26,6 +26,7 @@
 pub mod backend;
 pub mod clip;
 pub mod fragment;
+pub mod graph;
 pub mod math;
 pub mod mesh;
 pub mod object;
