@@ -34,6 +34,7 @@ pub mod repair;
 pub mod scene;
 pub mod shell;
 pub mod terrain;
+pub mod tree;
 pub mod winding;
 
 /// The types most programs need.
