@@ -6,7 +6,9 @@ use std::sync::Arc;
 use glam::DAffine3;
 
 use super::classify::{class_of_info, class_of_name, Class};
-use super::{select_lod, split_tree, TreeError, TreeOptions, TreeSplit};
+use super::place::transform_mesh;
+use super::split::split_parts;
+use super::{select_lod, TreeError, TreeOptions, TreeSplit};
 use crate::mesh::MeshError;
 use crate::scene::ScenePart;
 
@@ -119,10 +121,11 @@ impl TreeCache {
 
     /// The split of `object`'s most detailed level, from the cache when a tree of the same
     /// kind (see the type docs for what that means) was split before with the same options,
-    /// else computed by [`split_tree`], stored in the source frame and remembered.
+    /// else computed by [`split_tree`](super::split_tree) on the parts moved into the source
+    /// frame, and remembered. The entry is thus the same whichever instance came first.
     ///
     /// # Errors
-    /// As [`split_tree`], and [`TreeError::InvalidTransform`] when a part's source
+    /// As [`split_tree`](super::split_tree), and [`TreeError::InvalidTransform`] when a part's source
     /// transform is not finite or not invertible. A hit checks no vertex: its geometry is
     /// that of the instance the entry was computed from.
     pub fn split(
@@ -155,8 +158,28 @@ impl TreeCache {
                 });
             }
         }
-        let world = split_tree(object, options)?;
-        let split = Arc::new(world.placed(to_world.inverse()));
+        // Split in the source frame, so the entry does not depend on which instance
+        // came first (leaf clusters and twig merging look at axis-aligned extents).
+        let to_source = to_world.inverse();
+        for (i, p) in parts.iter().enumerate() {
+            if !p.mesh.indices.is_empty() {
+                p.mesh.validate().map_err(|source| TreeError::InvalidMesh {
+                    part: i,
+                    name: p.name.clone(),
+                    source,
+                })?;
+            }
+        }
+        let local: Vec<ScenePart> = parts
+            .iter()
+            .map(|p| ScenePart {
+                name: p.name.clone(),
+                mesh: transform_mesh(&p.mesh, to_source),
+                info: p.info,
+                source: p.source,
+            })
+            .collect();
+        let split = Arc::new(split_parts(&local, lod, options)?);
         self.misses += 1;
         self.entries.insert(
             key,

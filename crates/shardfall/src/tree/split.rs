@@ -8,7 +8,7 @@ use super::cluster::cluster;
 use super::grain::{grain_axis, Moments};
 use super::{select_lod, TreeError, TreeOptions};
 use crate::mesh::Mesh;
-use crate::scene::SceneObject;
+use crate::scene::{SceneObject, ScenePart};
 
 /// A piece of wood (a trunk, a branch, with the twigs merged into it), to be fractured
 /// with a wood pattern along its grain.
@@ -292,7 +292,15 @@ pub fn split_tree(object: &SceneObject, options: &TreeOptions) -> Result<TreeSpl
         return Err(TreeError::NoLods);
     }
     let lod = select_lod(object);
-    let parts = &object.lods[lod].parts;
+    split_parts(&object.lods[lod].parts, lod, options)
+}
+
+/// [`split_tree`] of the parts of level `lod`, options already checked.
+pub(crate) fn split_parts(
+    parts: &[ScenePart],
+    lod: usize,
+    options: &TreeOptions,
+) -> Result<TreeSplit, TreeError> {
     if parts.iter().all(|p| p.mesh.indices.is_empty()) {
         return Err(TreeError::NoTriangles { lod });
     }
@@ -353,7 +361,9 @@ pub fn split_tree(object: &SceneObject, options: &TreeOptions) -> Result<TreeSpl
         let (count, comp_of_triangle) = components(&tris, &edges, &class, 2, nv);
 
         let base = comps.len();
-        let mut moments = vec![Moments::default(); count];
+        // Area and centroid only: the full moments are needed for shapes and axes alone.
+        let mut area = vec![0.0f64; count];
+        let mut first = vec![DVec3::ZERO; count];
         let mut vertex_sum = vec![(DVec3::ZERO, 0usize); count];
         let mut bounds =
             vec![(DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)); count];
@@ -361,11 +371,16 @@ pub fn split_tree(object: &SceneObject, options: &TreeOptions) -> Result<TreeSpl
         for (t, tri) in mesh.indices.iter().enumerate() {
             let c = comp_of_triangle[t] as usize;
             let [a, b, d] = tri.map(|i| mesh.positions[i as usize]);
-            moments[c].add(a - origin, b - origin, d - origin);
             let (lo, hi) = &mut bounds[c];
             *lo = lo.min(a).min(b).min(d);
             *hi = hi.max(a).max(b).max(d);
-            vertex_sum[c].0 += (a - origin) + (b - origin) + (d - origin);
+            let s = (a - origin) + (b - origin) + (d - origin);
+            let twice = (b - a).cross(d - a).length();
+            if twice > 0.0 {
+                area[c] += 0.5 * twice;
+                first[c] += s * (twice / 6.0);
+            }
+            vertex_sum[c].0 += s;
             vertex_sum[c].1 += 3;
             comp_class[c] = if class[t] == 1 {
                 Class::Leaf
@@ -374,14 +389,16 @@ pub fn split_tree(object: &SceneObject, options: &TreeOptions) -> Result<TreeSpl
             };
         }
         for c in 0..count {
-            let m = &moments[c];
             let centre = origin
-                + m.centroid()
-                    .unwrap_or(vertex_sum[c].0 / vertex_sum[c].1.max(1) as f64);
+                + if area[c] > 0.0 {
+                    first[c] / area[c]
+                } else {
+                    vertex_sum[c].0 / vertex_sum[c].1.max(1) as f64
+                };
             comps.push(Comp {
                 part: pi,
                 class: comp_class[c],
-                area: m.area,
+                area: area[c],
                 centre,
                 lo: bounds[c].0,
                 hi: bounds[c].1,
