@@ -214,10 +214,12 @@ fn synthetic_tree(n: usize, seed: u64) -> Mesh {
 
 // ---------------------------------------------------------------- real trees
 
-/// What each real tree splits into with the default options, as looked at: triangles,
-/// wood triangles, leaf triangles, wood parts, leaf clusters, leaf components, and
-/// whether shape (rather than names) decided.
-const REAL: [(&str, usize, usize, usize, usize, usize, usize, bool); 9] = [
+/// A real tree's file and what it splits into with the default options, as looked at:
+/// triangles, wood triangles, leaf triangles, wood parts, leaf clusters, leaf components,
+/// and whether shape (rather than names) decided.
+type Expected = (&'static str, usize, usize, usize, usize, usize, usize, bool);
+
+const REAL: [Expected; 9] = [
     // eztree: nodes `branches` (material bark) and `leaves` (material leaf, 2-triangle cards).
     (
         "eztree_ash_medium.glb",

@@ -86,12 +86,12 @@ pub(crate) struct Shape {
 
 impl Shape {
     pub(crate) fn of(m: &Moments, boundary_length: f64) -> Option<Shape> {
-        if !(m.area > 0.0) {
+        if m.area.is_nan() || m.area <= 0.0 {
             return None;
         }
         let (l, _) = sym_eigen(m.covariance());
         let l2 = l[1].max(0.0);
-        if !(l2 > 0.0) {
+        if l2.is_nan() || l2 <= 0.0 {
             return None;
         }
         Some(Shape {

@@ -42,7 +42,7 @@ impl Moments {
     pub fn add(&mut self, a: DVec3, b: DVec3, c: DVec3) {
         let cross = (b - a).cross(c - a);
         let twice = cross.length();
-        if !(twice > 0.0) {
+        if twice.is_nan() || twice <= 0.0 {
             return;
         }
         let area = 0.5 * twice;
@@ -87,7 +87,7 @@ pub(crate) fn sym_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
     for _sweep in 0..32 {
         let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
         let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
-        if !(off > 1e-300) || off <= scale * 1e-18 {
+        if off.is_nan() || off <= 1e-300 || off <= scale * 1e-18 {
             break;
         }
         for (p, q) in [(0, 1), (0, 2), (1, 2)] {
@@ -108,10 +108,10 @@ pub(crate) fn sym_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
                 row[p] = c * x - s * y;
                 row[q] = s * x + c * y;
             }
+            let (row_p, row_q) = (a[p], a[q]);
             for k in 0..3 {
-                let (x, y) = (a[p][k], a[q][k]);
-                a[p][k] = c * x - s * y;
-                a[q][k] = s * x + c * y;
+                a[p][k] = c * row_p[k] - s * row_q[k];
+                a[q][k] = s * row_p[k] + c * row_q[k];
             }
             for row in &mut v {
                 let (x, y) = (row[p], row[q]);
@@ -148,7 +148,7 @@ pub(crate) fn canonical_sign(axis: DVec3) -> DVec3 {
 /// The positional principal axis when the spread along it is clearly the largest
 /// (`λ1 ≥ ratio² · λ2`); `None` otherwise.
 fn positional_axis(m: &Moments, ratio: f64) -> Option<DVec3> {
-    if !(m.area > 0.0) {
+    if m.area.is_nan() || m.area <= 0.0 {
         return None;
     }
     let (values, vectors) = sym_eigen(m.covariance());
@@ -160,7 +160,7 @@ fn positional_axis(m: &Moments, ratio: f64) -> Option<DVec3> {
 /// its axis), when it is clear: the smallest eigenvalue of Σ A n nᵀ at most `ratio` times
 /// the middle one; `None` otherwise.
 fn normal_axis(m: &Moments, ratio: f64) -> Option<DVec3> {
-    if !(m.area > 0.0) {
+    if m.area.is_nan() || m.area <= 0.0 {
         return None;
     }
     let (values, vectors) = sym_eigen(m.normal_second);
@@ -269,7 +269,7 @@ pub(crate) fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVe
         return b + (c - b) * w;
     }
     let denom = va + vb + vc;
-    if !(denom.abs() > 0.0) || !denom.is_finite() {
+    if denom == 0.0 || !denom.is_finite() {
         // Degenerate: the nearest vertex is close enough for a reach test.
         return [a, b, c]
             .into_iter()
