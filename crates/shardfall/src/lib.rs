@@ -24,9 +24,11 @@
 //! `ARCHITECTURE.md` for the invariants each stage keeps.
 
 pub mod backend;
+pub mod blast;
 pub mod clip;
 pub mod fragment;
 pub mod graph;
+pub mod lifecycle;
 pub mod math;
 pub mod mesh;
 pub mod object;
