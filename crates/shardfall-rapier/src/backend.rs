@@ -1,0 +1,366 @@
+//! [`RapierBackend`]: [`PhysicsBackend`] on a Rapier world.
+
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+use glam::{DMat3, DVec3};
+use rapier3d_f64::math::Vector;
+use rapier3d_f64::parry::mass_properties::MassProperties as RapierMass;
+use rapier3d_f64::parry::shape::SharedShape;
+use rapier3d_f64::prelude::{ColliderBuilder, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle};
+use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
+use shardfall::mesh::Mesh;
+
+use crate::shape::{self, ShapeKind};
+use crate::RapierOptions;
+
+/// Density, kg/m³, of a body whose given mass is not usable (zero, negative or NaN): its
+/// mass is then taken from its collider's volume at this density (concrete).
+pub const FALLBACK_DENSITY: f64 = 2400.0;
+
+/// What a [`RapierBackend`] holds and what its last step cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct RapierCounters {
+    /// Rigid bodies in the world (fixed and dynamic).
+    pub bodies: usize,
+    /// Dynamic bodies.
+    pub dynamic_bodies: usize,
+    /// Dynamic bodies awake (simulated) after the last step.
+    pub awake_bodies: usize,
+    /// Colliders in the world.
+    pub colliders: usize,
+    /// Dynamic bodies with a single convex hull (live count).
+    pub hulls: usize,
+    /// Dynamic bodies with a convex decomposition (live count).
+    pub decompositions: usize,
+    /// Dynamic bodies whose points spanned no volume and got their bounding box (live count).
+    pub box_fallbacks: usize,
+    /// Bodies without a collider: fixed ones whose mesh made no valid triangle mesh, dynamic
+    /// ones with no finite vertex (live count). Their poses are kept; nothing touches them.
+    pub without_collider: usize,
+    /// Dynamic bodies whose given mass or inertia was unusable and was taken from their
+    /// collider instead (live count).
+    pub mass_fallbacks: usize,
+    /// Calls to [`PhysicsBackend::step`] so far.
+    pub steps: u64,
+    /// Wall-clock time of the last [`PhysicsBackend::step`] call (zero on targets without
+    /// a clock, such as `wasm32-unknown-unknown`).
+    pub last_step: Duration,
+}
+
+/// One body of the backend.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    handle: RigidBodyHandle,
+    /// Where the Rapier body frame's origin lies in the rest frame: the centre of mass of a
+    /// dynamic body, the bounds centre of a fixed one. The body frame has rest-frame axes.
+    offset: DVec3,
+    dynamic: bool,
+    shape: Option<ShapeKind>,
+    mass_fallback: bool,
+}
+
+/// A [`PhysicsBackend`] on Rapier (`rapier3d-f64`): fixed bodies with triangle-mesh
+/// colliders, dynamic bodies with convex hulls (or V-HACD decompositions of concave pieces),
+/// mass properties taken from the core, islands that sleep.
+///
+/// # Pose convention
+///
+/// A Rapier body sits at its *centre of mass* with the axes of the piece's rest frame:
+/// body translation = `pose.apply(centre_of_mass)`, body rotation = `pose.rotation`, and
+/// the collider is the rest-frame mesh minus the centre of mass. [`PhysicsBackend::pose`]
+/// turns that back into rest frame → world, `translation = body − rotation·centre_of_mass`,
+/// so a body added at [`Pose::IDENTITY`] reads back as the identity before any step. Fixed
+/// bodies use the centre of their mesh's bounds the same way. The world is `f64`, so there is
+/// no origin shift: the offsets alone keep collider coordinates small at UTM/ECEF scales.
+///
+/// # Determinism
+///
+/// Single-threaded (Rapier's `parallel` feature is off) with ids kept in a `BTreeMap`:
+/// the same calls in the same order give bit-identical poses.
+pub struct RapierBackend {
+    world: PhysicsWorld,
+    options: RapierOptions,
+    entries: BTreeMap<u32, Entry>,
+    counters: RapierCounters,
+}
+
+impl std::fmt::Debug for RapierBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RapierBackend")
+            .field("options", &self.options)
+            .field("counters", &self.counters())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Default for RapierBackend {
+    fn default() -> Self {
+        Self::new(RapierOptions::default())
+    }
+}
+
+impl RapierBackend {
+    /// An empty world with these options.
+    #[must_use]
+    pub fn new(options: RapierOptions) -> Self {
+        let mut world = PhysicsWorld::new();
+        let up = if options.up.is_finite() {
+            options.up.normalize_or(DVec3::Y)
+        } else {
+            DVec3::Y
+        };
+        world.gravity = shape::vec_in(-up * options.gravity);
+        world.integration_parameters.num_solver_iterations = options.solver_iterations.max(1);
+        if options.prediction_distance.is_finite() && options.prediction_distance > 0.0 {
+            // Rapier's length unit stays 1 m, so the normalized distance is in metres.
+            world.integration_parameters.normalized_prediction_distance =
+                options.prediction_distance;
+        }
+        RapierBackend {
+            world,
+            options,
+            entries: BTreeMap::new(),
+            counters: RapierCounters::default(),
+        }
+    }
+
+    /// The options this backend was made with.
+    #[must_use]
+    pub fn options(&self) -> &RapierOptions {
+        &self.options
+    }
+
+    /// Body and collider counts and the cost of the last step.
+    #[must_use]
+    pub fn counters(&self) -> RapierCounters {
+        let mut c = self.counters;
+        c.bodies = self.world.bodies.len();
+        c.colliders = self.world.colliders.len();
+        c.awake_bodies = self.world.islands.num_active_bodies();
+        c.dynamic_bodies = 0;
+        c.hulls = 0;
+        c.decompositions = 0;
+        c.box_fallbacks = 0;
+        c.without_collider = 0;
+        c.mass_fallbacks = 0;
+        for e in self.entries.values() {
+            c.dynamic_bodies += usize::from(e.dynamic);
+            c.mass_fallbacks += usize::from(e.mass_fallback);
+            match e.shape {
+                Some(ShapeKind::Hull) => c.hulls += 1,
+                Some(ShapeKind::Decomposition) => c.decompositions += 1,
+                Some(ShapeKind::BoxFallback) => c.box_fallbacks += 1,
+                Some(ShapeKind::TriMesh) => {}
+                None => c.without_collider += 1,
+            }
+        }
+        c
+    }
+
+    /// Ids of all bodies, ascending.
+    pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+        self.entries.keys().copied()
+    }
+
+    /// The Rapier world, for queries the trait does not cover (ray casts, contacts).
+    #[must_use]
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// The Rapier handle of a body.
+    #[must_use]
+    pub fn handle(&self, id: u32) -> Option<RigidBodyHandle> {
+        self.entries.get(&id).map(|e| e.handle)
+    }
+
+    fn collider(&self, shape: SharedShape) -> ColliderBuilder {
+        // Density 0: the body's mass comes from the core, not from the collider's volume.
+        ColliderBuilder::new(shape)
+            .density(0.0)
+            .friction(self.options.friction)
+            .restitution(self.options.restitution)
+    }
+
+    fn apply_sleep_thresholds(&mut self, handle: RigidBodyHandle) {
+        if let Some(body) = self.world.bodies.get_mut(handle) {
+            let activation = body.activation_mut();
+            activation.normalized_linear_threshold = self.options.sleep_linear_threshold;
+            activation.angular_threshold = self.options.sleep_angular_threshold;
+            activation.time_until_sleep = self.options.time_until_sleep;
+        }
+    }
+}
+
+/// The core's mass properties in the body frame (origin at the centre of mass, rest-frame
+/// axes): Rapier diagonalizes the inertia tensor into principal moments and their frame.
+/// `None` when mass or inertia is unusable (not finite, not positive).
+fn core_mass(mass: f64, inertia: DMat3) -> Option<RapierMass> {
+    if !(mass.is_finite() && mass > 0.0 && inertia.is_finite()) {
+        return None;
+    }
+    let symmetric = (inertia + inertia.transpose()) * 0.5;
+    let props = RapierMass::with_inertia_matrix(Vector::ZERO, mass, shape::mat_in(symmetric));
+    let principal = props.principal_inertia();
+    (principal.is_finite() && principal.min_element() > 0.0).then_some(props)
+}
+
+/// Mass properties from the collider when the core's are unusable: its volume at the given
+/// mass, or at [`FALLBACK_DENSITY`].
+fn collider_mass(shape: Option<&SharedShape>, mass: f64) -> RapierMass {
+    let Some(shape) = shape else {
+        let m = if mass.is_finite() && mass > 0.0 {
+            mass
+        } else {
+            1.0
+        };
+        return RapierMass::new(Vector::ZERO, m, Vector::splat(m * 1e-2));
+    };
+    let unit = shape.mass_properties(1.0);
+    let volume = unit.mass();
+    let density = if mass.is_finite() && mass > 0.0 && volume > 0.0 {
+        mass / volume
+    } else {
+        FALLBACK_DENSITY
+    };
+    shape.mass_properties(density)
+}
+
+impl PhysicsBackend for RapierBackend {
+    fn add_static(&mut self, id: u32, mesh: &Mesh, pose: Pose) {
+        self.remove(id);
+        let offset = mesh
+            .bounds()
+            .filter(|(lo, hi)| lo.is_finite() && hi.is_finite())
+            .map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5);
+        let body = RigidBodyBuilder::fixed()
+            .pose(shape::pose_in(pose.rotation, pose.apply(offset)))
+            .user_data(u128::from(id));
+        let handle = self.world.insert_body(body);
+        let shape = shape::static_shape(mesh, offset).map(|s| {
+            let collider = self.collider(s);
+            self.world.insert_collider(collider, Some(handle));
+            ShapeKind::TriMesh
+        });
+        self.entries.insert(
+            id,
+            Entry {
+                handle,
+                offset,
+                dynamic: false,
+                shape,
+                mass_fallback: false,
+            },
+        );
+    }
+
+    fn add_dynamic(&mut self, body: DynamicBody<'_>) {
+        self.remove(body.id);
+        let offset = if body.centre_of_mass.is_finite() {
+            body.centre_of_mass
+        } else {
+            body.mesh
+                .bounds()
+                .map_or(DVec3::ZERO, |(lo, hi)| (lo + hi) * 0.5)
+        };
+        let built = shape::dynamic_shape(body.mesh, offset, body.debris, &self.options);
+        let core = core_mass(body.mass, body.inertia);
+        let mass_fallback = core.is_none();
+        let mass = core.unwrap_or_else(|| collider_mass(built.as_ref().map(|b| &b.0), body.mass));
+        let radius = shape::bounding_radius(body.mesh, offset);
+        let finite_or_zero = |v: DVec3| if v.is_finite() { v } else { DVec3::ZERO };
+        let rigid = RigidBodyBuilder::dynamic()
+            .pose(shape::pose_in(body.pose.rotation, body.pose.apply(offset)))
+            .linvel(shape::vec_in(finite_or_zero(body.linear_velocity)))
+            .angvel(shape::vec_in(finite_or_zero(body.angular_velocity)))
+            .additional_mass_properties(mass)
+            .ccd_enabled(radius < self.options.ccd_max_radius)
+            .user_data(u128::from(body.id));
+        let handle = self.world.insert_body(rigid);
+        self.apply_sleep_thresholds(handle);
+        let shape = built.map(|(s, kind)| {
+            let collider = self.collider(s);
+            self.world.insert_collider(collider, Some(handle));
+            kind
+        });
+        // Rapier would only fold the additional mass properties in at the next step; an
+        // impulse before it would then see zero mass.
+        if let Some(rigid) = self.world.bodies.get_mut(handle) {
+            rigid.recompute_mass_properties_from_colliders(&self.world.colliders);
+        }
+        self.entries.insert(
+            body.id,
+            Entry {
+                handle,
+                offset,
+                dynamic: true,
+                shape,
+                mass_fallback,
+            },
+        );
+    }
+
+    fn remove(&mut self, id: u32) {
+        if let Some(entry) = self.entries.remove(&id) {
+            self.world.remove_body(entry.handle);
+        }
+    }
+
+    fn apply_impulse(&mut self, id: u32, impulse: DVec3, point: DVec3) {
+        if !(impulse.is_finite() && point.is_finite()) {
+            return;
+        }
+        let Some(entry) = self.entries.get(&id).filter(|e| e.dynamic) else {
+            return;
+        };
+        if let Some(body) = self.world.bodies.get_mut(entry.handle) {
+            body.apply_impulse_at_point(shape::vec_in(impulse), shape::vec_in(point), true);
+        }
+    }
+
+    fn step(&mut self, dt: f64) {
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        let start = std::time::Instant::now();
+        let substeps = self.options.substeps.max(1);
+        self.world.integration_parameters.dt = dt / f64::from(substeps);
+        for _ in 0..substeps {
+            self.world.step();
+        }
+        self.counters.steps += 1;
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            self.counters.last_step = start.elapsed();
+        }
+    }
+
+    fn pose(&self, id: u32) -> Option<Pose> {
+        let entry = self.entries.get(&id)?;
+        let body = self.world.bodies.get(entry.handle)?;
+        let position = body.position();
+        let rotation = shape::rot_out(position.rotation);
+        let translation = shape::vec_out(position.translation) - rotation * entry.offset;
+        Some(Pose {
+            rotation,
+            translation,
+        })
+    }
+
+    fn velocity(&self, id: u32) -> Option<(DVec3, DVec3)> {
+        let entry = self.entries.get(&id).filter(|e| e.dynamic)?;
+        let body = self.world.bodies.get(entry.handle)?;
+        Some((shape::vec_out(body.linvel()), shape::vec_out(body.angvel())))
+    }
+
+    fn is_sleeping(&self, id: u32) -> bool {
+        self.entries
+            .get(&id)
+            .filter(|e| e.dynamic)
+            .and_then(|e| self.world.bodies.get(e.handle))
+            .is_some_and(|b| b.is_sleeping())
+    }
+}

@@ -1,0 +1,85 @@
+//! [`RapierOptions`]: how [`crate::RapierBackend`] sets up its world.
+
+use glam::DVec3;
+
+/// Settings of a [`crate::RapierBackend`], fixed at construction.
+///
+/// Build it from [`RapierOptions::default`] and change the fields you need:
+///
+/// ```
+/// let mut options = shardfall_rapier::RapierOptions::default();
+/// options.up = glam::DVec3::Z;
+/// options.substeps = 2;
+/// let backend = shardfall_rapier::RapierBackend::new(options);
+/// # let _ = backend;
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct RapierOptions {
+    /// The up axis; gravity pulls against it. Default `+Y` (glTF). Normalized on use; a
+    /// zero or non-finite axis means `+Y`.
+    pub up: DVec3,
+    /// Gravitational acceleration, m/s², along `-up`. Default `9.81`.
+    pub gravity: f64,
+    /// Rapier steps per [`shardfall::backend::PhysicsBackend::step`] call, each of
+    /// `dt / substeps`. Default `1`; raise it for tall stacks or fast debris.
+    pub substeps: u32,
+    /// Rapier solver iterations per step. Default `4` (Rapier's default).
+    pub solver_iterations: usize,
+    /// Friction coefficient of every collider. Default `0.7` (concrete on concrete).
+    pub friction: f64,
+    /// Restitution coefficient of every collider. Default `0.1`.
+    pub restitution: f64,
+    /// Linear speed, m/s, below which a body may fall asleep. Default `0.05` (Rapier's).
+    pub sleep_linear_threshold: f64,
+    /// Angular speed, rad/s, below which a body may fall asleep. Default `0.5` (Rapier's).
+    pub sleep_angular_threshold: f64,
+    /// Seconds a body must stay below both thresholds before it sleeps. Default `0.5`.
+    pub time_until_sleep: f64,
+    /// Give a non-debris piece that is far from convex a convex decomposition (V-HACD)
+    /// instead of its convex hull. Default `true`.
+    pub decomposition: bool,
+    /// A piece is "far from convex" when its hull volume exceeds its mesh volume by this
+    /// factor. Default `1.5`.
+    pub decomposition_hull_ratio: f64,
+    /// V-HACD voxel resolution; its cost grows with the cube. Default `32`.
+    pub decomposition_resolution: u32,
+    /// Most convex parts a decomposition may produce. Default `16`.
+    pub decomposition_max_parts: u32,
+    /// Pieces with more triangles than this keep their hull (bounds the decomposition's
+    /// cost). Default `4096`.
+    pub decomposition_max_triangles: usize,
+    /// Continuous collision detection for dynamic bodies whose bounding radius is below this,
+    /// in metres (small fast debris tunnels through thin walls otherwise); `0` turns CCD off.
+    /// It costs only while such a body moves fast. Default `0.25`.
+    pub ccd_max_radius: f64,
+    /// Distance, in metres, at which Rapier starts making (speculative) contacts. A body
+    /// that travels farther than this in one step can sink into what it hits before it is
+    /// pushed out: with Rapier's `0.02`, a box dropped from 5 m sinks 9 cm into the ground at
+    /// 60 Hz. The default `0.2` covers 12 m/s at 60 Hz per substep; it costs contact pairs
+    /// between awake bodies that are close but not touching.
+    pub prediction_distance: f64,
+}
+
+impl Default for RapierOptions {
+    fn default() -> Self {
+        RapierOptions {
+            up: DVec3::Y,
+            gravity: 9.81,
+            substeps: 1,
+            solver_iterations: 4,
+            friction: 0.7,
+            restitution: 0.1,
+            sleep_linear_threshold: 0.05,
+            sleep_angular_threshold: 0.5,
+            time_until_sleep: 0.5,
+            decomposition: true,
+            decomposition_hull_ratio: 1.5,
+            decomposition_resolution: 32,
+            decomposition_max_parts: 16,
+            decomposition_max_triangles: 4096,
+            ccd_max_radius: 0.25,
+            prediction_distance: 0.2,
+        }
+    }
+}
