@@ -2,8 +2,8 @@
 //! fractured into 100 pieces each (one fixed pattern, seed 7), on a 40 m ground slab:
 //!
 //! - `step/resting/N`: the pieces were dropped from 1 m and left to settle (up to 20 s of
-//!   simulated time) before timing; islands at rest sleep, so this is the steady state of
-//!   a scene after a blast;
+//!   simulated time) before timing; the line printed before it says how many are still
+//!   awake (piles of fracture pieces often keep creeping and do not all fall asleep);
 //! - `step/falling/N`: the pieces were just released 10 m up, all awake and touching their
 //!   neighbours; the world is rebuilt (untimed) every 60 steps, before any piece lands.
 //!
