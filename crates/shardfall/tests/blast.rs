@@ -408,6 +408,10 @@ fn the_ground_craters() {
         .map(|p| p.y)
         .fold(f64::INFINITY, f64::min);
     assert!(lowest < -2.0, "the bowl is about a radius deep: {lowest}");
+    let centre = w.ground_height_at(DVec3::ZERO).unwrap();
+    assert!((centre - lowest).abs() < 0.5, "{centre} vs {lowest}");
+    assert_eq!(w.ground_height_at(DVec3::new(9.0, 5.0, 9.0)), Some(0.0));
+    assert_eq!(w.ground_height_at(DVec3::new(50.0, 0.0, 0.0)), None);
 }
 
 fn scenario_text() -> &'static str {

@@ -627,7 +627,8 @@ impl World {
             let anchored = !fly
                 && (rests_on_base(&np.mesh, group.base, self.up, tol)
                     || (np.cell.is_none()
-                        && lowest(bounds.0, bounds.1, self.up) <= group.base + tol));
+                        && lowest(bounds.0, bounds.1, self.up) <= group.base + tol)
+                    || self.rests_on_ground(&np.mesh, tol));
             let piece = Piece {
                 id,
                 source: group.source.clone(),
@@ -703,6 +704,24 @@ impl World {
             }
         }
         counts
+    }
+
+    /// True when the lowest vertex of `mesh` lies within `tol` of the ground under it.
+    fn rests_on_ground(&self, mesh: &Mesh, tol: f64) -> bool {
+        let Some(ground) = &self.ground else {
+            return false;
+        };
+        let Some(low) = mesh
+            .positions
+            .iter()
+            .copied()
+            .min_by(|a, b| a.dot(self.up).total_cmp(&b.dot(self.up)))
+        else {
+            return false;
+        };
+        ground
+            .height_at(low)
+            .is_some_and(|h| low.dot(self.up) <= h + tol)
     }
 
     /// Makes a static piece dynamic because of `cause`, pushed by the blast.

@@ -292,6 +292,13 @@ impl World {
         self.pieces.values().filter(|p| p.is_large(small)).count()
     }
 
+    /// Height of the ground surface (craters included) at `p`'s horizontal position,
+    /// `None` off the ground tiles or without ground.
+    #[must_use]
+    pub fn ground_height_at(&self, p: DVec3) -> Option<f64> {
+        self.ground.as_ref()?.height_at(p)
+    }
+
     /// Takes the events since the last call, in the order they happened.
     pub fn drain_events(&mut self) -> Vec<Event> {
         std::mem::take(&mut self.events)

@@ -477,6 +477,39 @@ impl Ground {
         self.tol
     }
 
+    /// The height (along the up axis) of the highest ground surface at `p`'s horizontal
+    /// position, craters included; `None` where no tile lies under or over it. A look-up
+    /// in the triangle grid, then an exact containment test per listed triangle.
+    #[must_use]
+    pub fn height_at(&self, p: DVec3) -> Option<f64> {
+        let q = self.up.horizontal(p);
+        let mut best: Option<f64> = None;
+        self.grid.for_each(q, q, |t| {
+            let Some(mesh) = self.tiles.get(t.tile as usize).map(|tile| &tile.mesh) else {
+                return;
+            };
+            let Some(&[a, b, c]) = mesh.indices.get(t.tri as usize) else {
+                return;
+            };
+            let corners = [a, b, c].map(|i| mesh.positions[i as usize]);
+            let [pa, pb, pc] = corners.map(|v| self.up.horizontal(v));
+            let area = (pb - pa).perp_dot(pc - pa);
+            if area == 0.0 {
+                return;
+            }
+            let wa = (pb - q).perp_dot(pc - q) / area;
+            let wb = (pc - q).perp_dot(pa - q) / area;
+            let wc = 1.0 - wa - wb;
+            if wa < 0.0 || wb < 0.0 || wc < 0.0 {
+                return;
+            }
+            let [ha, hb, hc] = corners.map(|v| self.up.height(v));
+            let h = wa * ha + wb * hb + wc * hc;
+            best = Some(best.map_or(h, |b: f64| b.max(h)));
+        });
+        best
+    }
+
     fn pos(&self, v: u64) -> DVec3 {
         self.tiles[(v >> 32) as usize].mesh.positions[(v & 0xffff_ffff) as usize]
     }
