@@ -23,7 +23,7 @@ export PATH="$PWD/.tools/bin:$PATH"
 
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-    targets=(gltf obj ply stl cityjson pattern_json fracture_soup repair_fracture)
+    targets=(gltf obj ply stl cityjson pattern_json fracture_soup repair_fracture scenario_json classes_json blast_soup)
 fi
 
 cd fuzz

@@ -251,6 +251,9 @@ impl World {
             timings.crater = ms(t);
         }
 
+        // One pattern pick and rotation per blast: the same cells cut every object it
+        // meets, so neighbouring buildings break along one set of cracks.
+        let seed = mix(self.options.seed, index, u32::MAX);
         let mut groups: Vec<(u32, Group)> = Vec::new();
         for &id in &objects {
             let o = &self.objects[id as usize];
@@ -258,7 +261,6 @@ impl World {
             if !o.intact || o.tile.is_some() {
                 continue;
             }
-            let seed = mix(self.options.seed, index, id);
             let name = o.object.name.clone();
             let base = o.base;
             let result = match info.terrain {
@@ -341,7 +343,6 @@ impl World {
             let Some(p) = self.pieces.get(&pid) else {
                 continue;
             };
-            let seed = mix(self.options.seed, index, pid);
             if p.kind == PieceKind::Leaf {
                 if p.state == PieceState::Static {
                     report.leaves_released += 1;
@@ -523,7 +524,7 @@ impl World {
                     &part.mesh,
                     CutSpec {
                         material: info.material,
-                        seed: seed ^ k as u64,
+                        seed,
                         grain: Some(axis),
                     },
                     blast,

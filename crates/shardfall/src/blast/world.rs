@@ -13,7 +13,7 @@ use crate::fragment::MassProperties;
 use crate::graph::SupportGraph;
 use crate::mesh::io::OutputNode;
 use crate::mesh::Mesh;
-use crate::pattern::{Material, Pattern};
+use crate::pattern::{Material, Pattern, PatternLibrary};
 use crate::scene::{Scene, SceneObject, TerrainInfo, TerrainType};
 use crate::terrain::{Ground, GroundOptions};
 use crate::tree::{select_lod, TreeCache};
@@ -226,6 +226,29 @@ impl World {
             blasts: 0,
             break_pattern: None,
         })
+    }
+
+    /// Builds the exact cell complex of every pattern in the library ahead of time (the
+    /// cutter keeps 16), so the first blasts cost what later ones do. Optional.
+    ///
+    /// # Errors
+    /// [`BlastError::InvalidOption`] when a library pattern is degenerate.
+    pub fn prepare(&mut self) -> Result<(), BlastError> {
+        for material in [Material::Concrete, Material::Wood] {
+            let library = match &self.options.patterns {
+                Some(l) if !l.patterns(material).is_empty() => l,
+                _ => PatternLibrary::builtin(material),
+            };
+            for pattern in library.patterns(material) {
+                self.fracturer
+                    .prepare(pattern)
+                    .map_err(|e| BlastError::InvalidOption {
+                        field: "patterns",
+                        message: e.to_string(),
+                    })?;
+            }
+        }
+        Ok(())
     }
 
     /// Adds every object (intact ones, ground, scenery) and every static piece to the

@@ -118,12 +118,17 @@ pub enum FractureError {
     Internal(String),
 }
 
-/// A reusable cutter: keeps the exact cell complex of the last pattern and its scratch
-/// buffers between calls (like lyon's tessellators).
+/// Most complexes a [`Fracturer`] keeps (a pattern library's worth).
+const COMPLEX_CACHE: usize = 16;
+
+/// A reusable cutter: keeps the exact cell complexes of the patterns it used last (up to
+/// 16, least recently used dropped first) and its scratch buffers between calls (like
+/// lyon's tessellators).
 #[derive(Default)]
 pub struct Fracturer {
     stats: FractureStats,
-    complex: Option<std::sync::Arc<Complex>>,
+    /// Most recently used last.
+    complexes: Vec<std::sync::Arc<Complex>>,
     /// Skip the edge report of a `NotClosed` error (its counts are then zero): callers
     /// that only test closedness on the way to repairing (`object`) do not pay for it.
     pub(crate) quiet_not_closed: bool,
@@ -158,13 +163,16 @@ impl Fracturer {
 
     fn complex_for(&mut self, pattern: &Pattern) -> Result<std::sync::Arc<Complex>, FractureError> {
         let fp = fingerprint(pattern);
-        if let Some(c) = &self.complex {
-            if c.fingerprint == fp {
-                return Ok(c.clone());
-            }
+        if let Some(i) = self.complexes.iter().position(|c| c.fingerprint == fp) {
+            let c = self.complexes.remove(i);
+            self.complexes.push(c.clone());
+            return Ok(c);
         }
         let c = std::sync::Arc::new(Complex::build(pattern)?);
-        self.complex = Some(c.clone());
+        if self.complexes.len() >= COMPLEX_CACHE {
+            self.complexes.remove(0);
+        }
+        self.complexes.push(c.clone());
         Ok(c)
     }
 
