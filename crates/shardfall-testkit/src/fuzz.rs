@@ -304,7 +304,12 @@ pub fn blast_soup(data: &[u8]) {
     let options = WorldOptions::default()
         .with_seed(u64::from(tail(2)))
         .with_lifecycle(life);
-    let Ok(mut world) = World::new(Scene { objects: vec![object] }, options) else {
+    let Ok(mut world) = World::new(
+        Scene {
+            objects: vec![object],
+        },
+        options,
+    ) else {
         return;
     };
     let mut backend = BallisticBackend::new(DVec3::Y, -2.0);
@@ -319,7 +324,10 @@ pub fn blast_soup(data: &[u8]) {
         let report = world
             .blast(&Blast::new(at, radius), &mut backend)
             .expect("a valid blast is not an error");
-        assert!(world.large_dynamic_count() <= 1, "budget after blast: {report:?}");
+        assert!(
+            world.large_dynamic_count() <= 1,
+            "budget after blast: {report:?}"
+        );
         for _ in 0..4 {
             world.step(1.0 / 30.0, &mut backend);
             assert!(world.large_dynamic_count() <= 1, "budget after a step");
