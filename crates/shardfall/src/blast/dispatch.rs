@@ -45,6 +45,28 @@ pub(super) struct Group {
     pub release_all: bool,
 }
 
+impl Group {
+    /// A group from a fresh fracture of a standing object: no external bonds, not moving.
+    fn standing(
+        source: String,
+        info: TerrainInfo,
+        base: f64,
+        pieces: Vec<NewPiece>,
+        bonds: Vec<(usize, usize, f64)>,
+    ) -> Group {
+        Group {
+            source,
+            info,
+            base,
+            pieces,
+            bonds,
+            external: Vec::new(),
+            moving: None,
+            release_all: false,
+        }
+    }
+}
+
 /// A seed for one blast and one target, from the world's seed.
 pub(super) fn mix(seed: u64, blast: u64, target: u32) -> u64 {
     let mut r =
@@ -285,16 +307,7 @@ impl World {
                     timings.fracture += ms(t);
                     r.map(|set| {
                         let (pieces, bonds) = fragments(set, info.density, info.terrain);
-                        Group {
-                            source: name.clone(),
-                            info,
-                            base,
-                            pieces,
-                            bonds,
-                            external: Vec::new(),
-                            moving: None,
-                            release_all: false,
-                        }
+                        Group::standing(name.clone(), info, base, pieces, bonds)
                     })
                 }
                 TerrainType::TreeLeaf => {
@@ -586,16 +599,7 @@ impl World {
                 terrain: TerrainType::TreeLeaf,
             });
         }
-        Ok(Group {
-            source: name,
-            info,
-            base,
-            pieces,
-            bonds,
-            external: Vec::new(),
-            moving: None,
-            release_all: false,
-        })
+        Ok(Group::standing(name, info, base, pieces, bonds))
     }
 
     /// Adds a group's pieces: dynamic (inside the radius, leaves, or a moving parent) with

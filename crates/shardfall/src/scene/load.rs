@@ -10,6 +10,7 @@ use super::{
 };
 use crate::mesh::io::{self, Format, GltfHierarchy, GltfNode};
 use crate::mesh::{Mesh, SurfaceId};
+use crate::tree::lod_suffix;
 
 /// Reads the scene at `path` and classifies its objects (see the [module
 /// docs](super) for the rules). glTF (`.glb`, `.gltf`) keeps its node hierarchy; the other
@@ -493,26 +494,6 @@ fn assemble_levels(
         .collect()
 }
 
-/// `"<prefix>_LOD<n>"` (or `-LOD<n>`, or just `LOD<n>`; any case) → `(prefix, n)`.
-fn lod_suffix(name: &str) -> Option<(&str, u32)> {
-    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
-    if digits == 0 {
-        return None;
-    }
-    let (head, number) = name.split_at(name.len() - digits);
-    let level: u32 = number.parse().ok()?;
-    let cut = head.len().checked_sub(3)?;
-    if !head.is_char_boundary(cut) || !head[cut..].eq_ignore_ascii_case("lod") {
-        return None;
-    }
-    let prefix = &head[..cut];
-    match prefix.chars().last() {
-        None => Some(("", level)),
-        Some('_' | '-') => Some((&prefix[..prefix.len() - 1], level)),
-        Some(_) => None,
-    }
-}
-
 /// The surfaces a mesh's triangles use, in first-use order, with their material names.
 fn used_materials(mesh: &Mesh) -> Vec<(SurfaceId, &str)> {
     let mut out: Vec<(SurfaceId, &str)> = Vec::new();
@@ -579,21 +560,4 @@ fn fnv1a(mut hash: u64, bytes: &[u8]) -> u64 {
         hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
     }
     hash
-}
-
-#[cfg(test)]
-mod tests {
-    use super::lod_suffix;
-
-    #[test]
-    fn lod_suffixes() {
-        assert_eq!(lod_suffix("Tree_LOD0"), Some(("Tree", 0)));
-        assert_eq!(lod_suffix("house-lod12"), Some(("house", 12)));
-        assert_eq!(lod_suffix("LOD3"), Some(("", 3)));
-        assert_eq!(lod_suffix("Tree_Lod1"), Some(("Tree", 1)));
-        assert_eq!(lod_suffix("TreeLOD1"), None);
-        assert_eq!(lod_suffix("Tree_LOD"), None);
-        assert_eq!(lod_suffix("Tree_1"), None);
-        assert_eq!(lod_suffix("é_LOD99999999999"), None);
-    }
 }

@@ -100,6 +100,10 @@ mod tests {
         assert_eq!(lod_suffix("Oak_LOD1_bark"), None);
         assert_eq!(lod_suffix("OD1"), None);
         assert_eq!(lod_suffix("Oak_LOD99999999999"), None);
+        assert_eq!(lod_suffix("é_LOD99999999999"), None);
+        assert_eq!(lod_suffix("é_LOD2"), Some(("é", 2)));
+        assert_eq!(lod_suffix("éLOD2"), Some(("é", 2)));
+        assert_eq!(lod_suffix("é2"), None);
         assert_eq!(lod_suffix("Eiche_äLOD1"), Some(("Eiche_ä", 1)));
         assert_eq!(lod_suffix(""), None);
     }
