@@ -316,7 +316,10 @@ fn run_heightfield(a: &CraterArgs) -> anyhow::Result<()> {
         let node = OutputNode {
             name: stem.to_string(),
             mesh: hf.to_mesh(),
-            extras: json!({ "shardfall_ground": { "up": "+y" } }),
+            extras: json!({
+                "shardfall_ground": { "up": "+y" },
+                "shardfall": { "source": stem, "terrain": "ground", "released": Value::Null, "volume": Value::Null },
+            }),
             attributes,
         };
         io::write_glb(&a.out, &[node])

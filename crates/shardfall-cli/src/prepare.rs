@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::Args;
-use serde_json::{json, Value};
+use serde_json::json;
 use shardfall::mesh::io::{self, OutputNode};
 use shardfall::repair::{repair_object, RepairOptions};
 
@@ -87,10 +87,12 @@ pub fn run(a: &PrepareArgs) -> anyhow::Result<()> {
             Default::default()
         };
         reports.push(repaired.report);
+        let closed = shardfall::mesh::Topology::new(&repaired.mesh).is_closed();
+        let volume = closed.then(|| repaired.mesh.signed_volume());
         out.push(OutputNode {
+            extras: crate::report::untouched_extras(&node.name, node.extras, volume),
             name: node.name,
             mesh: repaired.mesh,
-            extras: node.extras.unwrap_or(Value::Null),
             attributes,
         });
     }

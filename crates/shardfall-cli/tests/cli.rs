@@ -195,6 +195,8 @@ fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius
         assert_eq!(extras["cell"], f["cell"]);
         assert_eq!(extras["source"], f["source"]);
         assert_eq!(extras["volume"], f["volume"]);
+        assert_eq!(extras["terrain"], "building");
+        assert!(extras["released"].is_null(), "fragments written by fracture rest in place");
         check_closed_manifold(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
         check_oriented_outward(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
         // Positions went through f32 (relative to the node centre).
@@ -702,6 +704,11 @@ fn fracture_each_node_in_the_blast_as_its_own_object() {
     for node in &nodes {
         if node.name == "far_away" {
             assert_eq!(node.mesh.triangle_count(), 12);
+            // Written unchanged, with the origin block every output node carries.
+            let extras = &node.extras.as_ref().unwrap()["shardfall"];
+            assert_eq!(extras["source"], "far_away");
+            assert!(extras["terrain"].is_null() && extras["released"].is_null());
+            assert!((extras["volume"].as_f64().unwrap() - 1.0).abs() < 1e-9);
             continue;
         }
         let (source, rest) = node.name.split_once('/').expect("<node>/fragment_<k>");
