@@ -196,7 +196,10 @@ fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius
         assert_eq!(extras["source"], f["source"]);
         assert_eq!(extras["volume"], f["volume"]);
         assert_eq!(extras["terrain"], "building");
-        assert!(extras["released"].is_null(), "fragments written by fracture rest in place");
+        assert!(
+            extras["released"].is_null(),
+            "fragments written by fracture rest in place"
+        );
         check_closed_manifold(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
         check_oriented_outward(&node.mesh).unwrap_or_else(|e| panic!("{}: {e}", node.name));
         // Positions went through f32 (relative to the node centre).
