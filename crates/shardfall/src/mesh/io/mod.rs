@@ -22,6 +22,7 @@
 //! assert_eq!(back[0].mesh.triangle_count(), 12);
 //! ```
 
+mod animation;
 mod cityjson;
 mod glb_write;
 mod gltf_read;
@@ -30,6 +31,7 @@ mod ply;
 mod stl;
 mod text;
 
+pub use animation::{glb_bytes_animated, write_glb_animated, Animation, NodeTrack};
 pub use cityjson::CityJsonStats;
 pub use glb_write::{glb_bytes, write_glb, OutputNode};
 pub use gltf_read::{GltfHierarchy, GltfNode};
@@ -187,6 +189,19 @@ pub enum IoError {
     InvalidCityJson {
         /// What was wrong and where.
         message: String,
+    },
+    /// An [`Animation`] given to [`glb_bytes_animated`] has an unusable [`NodeTrack`]: its
+    /// `node` is not an index into the nodes, another track animates the same node, it has
+    /// no keys, its vectors differ in length, a time is not finite, negative or not
+    /// strictly greater than the one before, or a translation, rotation (zero or non-finite
+    /// quaternion) or scale (negative or non-finite) is unusable. Fix the track; nothing
+    /// was written.
+    #[error("invalid animation track for node {node}: {problem}")]
+    InvalidAnimation {
+        /// The track's `node` index.
+        node: usize,
+        /// What was wrong, naming the key.
+        problem: String,
     },
     /// The file parsed but holds no triangles (only points/lines, or no geometry at all).
     #[error("no triangle meshes in {}", path.display())]
