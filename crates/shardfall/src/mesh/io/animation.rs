@@ -1,26 +1,7 @@
 //! glTF animation for the `.glb` writer: keyframed rigid motion of written nodes, so a
 //! simulation plays back in any glTF viewer.
 //!
-//! # Convention
-//! A piece's mesh ([`OutputNode::mesh`]) is given in its *rest frame*: world coordinates at
-//! rest. Its pose at key `k` maps rest → world as `p' = R_k·p + T_k`, the runtime's
-//! [`crate::backend::Pose`] (`rotation` = `R`, `translation` = `T`), and a uniform scale
-//! `s_k` shrinks the piece about its bounds centre `c`:
-//!
-//! ```text
-//! world(p) = R_k·(c + s_k·(p − c)) + T_k
-//! ```
-//!
-//! The writer stores vertices relative to `c` (`v = p − c`, the node's rest
-//! `translation` is `c`), and glTF places a vertex at `T_n + R_n·S_n·v`. Matching the two:
-//!
-//! ```text
-//! R_n = R_k,   S_n = (s_k, s_k, s_k),   T_n = R_k·c + T_k
-//! ```
-//!
-//! `T_n` is computed in `f64` and written as `f32`. With `s_k = 0` every vertex lands on
-//! `R_k·c + T_k`, where the centre of the piece is at that moment: the piece vanishes in
-//! place (expiry). Between keys glTF interpolates `LINEAR` (slerp for rotations).
+//! The convention, and the glTF node TRS it becomes, are documented on [`NodeTrack`].
 
 use std::path::Path;
 
@@ -36,8 +17,32 @@ const FLOAT: u32 = 5126;
 ///
 /// Key `k` is the pose `p' = rotations[k]·p + translations[k]` (rest frame → world, as
 /// [`crate::backend::Pose`]) at `times[k]`, with the piece scaled by `scales[k]` about the
-/// centre of its bounds (see the [module docs](self) for the glTF node TRS this becomes).
-/// All four vectors have one entry per key.
+/// centre of its bounds. All four vectors have one entry per key. To record a
+/// simulation, push each step's `Pose::translation` and `Pose::rotation` as they are.
+///
+/// # Convention and TRS formula
+/// A piece's mesh ([`OutputNode::mesh`]) is given in its *rest frame*: world coordinates at
+/// rest. Its pose at key `k` maps rest → world as `p' = R_k·p + T_k`, the runtime's
+/// [`crate::backend::Pose`] (`rotation` = `R`, `translation` = `T`), and a uniform scale
+/// `s_k` shrinks the piece about its bounds centre `c`:
+///
+/// ```text
+/// world(p) = R_k·(c + s_k·(p − c)) + T_k
+/// ```
+///
+/// The writer stores vertices relative to `c` (`v = p − c`, the node's rest
+/// `translation` is `c`), and glTF places a vertex at `T_n + R_n·S_n·v`. Matching the two:
+///
+/// ```text
+/// R_n = R_k,   S_n = (s_k, s_k, s_k),   T_n = R_k·c + T_k
+/// ```
+///
+/// `c` is the centre of the mesh's bounds rounded to `f32`, exactly the point the stored
+/// vertices are relative to (the origin for a node without geometry). `T_n` is computed
+/// in `f64` and written as `f32`. The node's static TRS stays its rest placement, which
+/// viewers that do not play animations show. With `s_k = 0` every vertex lands on
+/// `R_k·c + T_k`, where the centre of the piece is at that moment: the piece vanishes in
+/// place (expiry). Between keys glTF interpolates `LINEAR` (slerp for rotations).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeTrack {
     /// Index of the animated node in the `nodes` slice given to [`glb_bytes_animated`].
