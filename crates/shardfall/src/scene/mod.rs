@@ -53,6 +53,7 @@ use crate::mesh::Mesh;
 use crate::pattern::Material;
 
 mod classify;
+pub mod default;
 mod error;
 #[cfg(feature = "io")]
 mod load;
