@@ -104,6 +104,7 @@ fn animation(nodes: &[OutputNode]) -> Animation {
     Animation {
         name: "blast".into(),
         tracks: vec![ball, slab],
+        end_state: false,
     }
 }
 
@@ -320,6 +321,7 @@ fn no_tracks_writes_the_bytes_of_glb_bytes() {
     let empty = Animation {
         name: "nothing".into(),
         tracks: Vec::new(),
+        end_state: false,
     };
     assert_eq!(
         glb_bytes_animated(&nodes, &empty).unwrap(),
@@ -357,6 +359,7 @@ fn an_animated_node_without_geometry_is_written() {
     let anim = Animation {
         name: "a".into(),
         tracks: vec![track],
+        end_state: false,
     };
     let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
     let (doc, _, _) = gltf::import_slice(&bytes).unwrap();
@@ -413,6 +416,7 @@ fn unusable_tracks_are_invalid_animation() {
         let anim = Animation {
             name: "bad".into(),
             tracks: vec![track],
+            end_state: false,
         };
         match glb_bytes_animated(&nodes, &anim) {
             Err(IoError::InvalidAnimation { node, problem }) => {
@@ -424,9 +428,42 @@ fn unusable_tracks_are_invalid_animation() {
     let twice = Animation {
         name: "twice".into(),
         tracks: vec![good.clone(), good],
+        end_state: false,
     };
     assert!(matches!(
         glb_bytes_animated(&nodes, &twice),
         Err(IoError::InvalidAnimation { node: 0, .. })
     ));
+}
+
+/// With `end_state`, an animated node's static transform is its last key: a viewer that
+/// does not play shows the end of the run (here: the ball gone, at scale 0).
+#[test]
+fn end_state_puts_the_last_key_in_the_static_transform() {
+    let nodes = nodes();
+    let mut anim = animation(&nodes);
+    anim.end_state = true;
+    let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
+    let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
+    for track in &anim.tracks {
+        let node = gltf.nodes().nth(track.node).unwrap();
+        let (t, r, s) = node.transform().decomposed();
+        let k = track.times.len() - 1;
+        assert_eq!(s, [track.scales[k] as f32; 3]);
+        let q = glam::DQuat::from_array(r.map(f64::from));
+        assert!(q.dot(track.rotations[k].normalize()).abs() > 1.0 - 1e-6);
+        let (lo, hi) = nodes[track.node].mesh.bounds().unwrap();
+        let c = ((lo + hi) * 0.5).as_vec3().as_dvec3();
+        let expected = track.rotations[k].normalize() * c + track.translations[k];
+        let got = glam::DVec3::from_array(t.map(f64::from));
+        assert!(
+            (got - expected).length() < 1e-3 * (1.0 + expected.length()),
+            "{got} vs {expected}"
+        );
+    }
+    // Without it, the same tracks leave the rest placement.
+    let rest =
+        gltf::Gltf::from_slice(&glb_bytes_animated(&nodes, &animation(&nodes)).unwrap()).unwrap();
+    let (_, _, s) = rest.nodes().next().unwrap().transform().decomposed();
+    assert_eq!(s, [1.0; 3]);
 }

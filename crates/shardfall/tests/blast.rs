@@ -426,7 +426,7 @@ fn the_same_scenario_and_seed_give_the_same_bytes() {
     let run = || {
         let (mut w, mut b) = world(vec![tower()], WorldOptions::default().with_seed(21));
         let s = Scenario::from_json(scenario_text()).unwrap();
-        let report = run_scenario(&mut w, &mut b, &s, &mut |_, _| {}).unwrap();
+        let report = run_scenario(&mut w, &mut b, &s, &mut |_, _, _, _| {}).unwrap();
         let bytes = glb_bytes(&w.output_nodes(&b)).unwrap();
         (report, bytes)
     };
@@ -554,4 +554,70 @@ fn the_tower_rules_hold_for_every_seed() {
         assert!(corner.released_by_blast > 0, "seed {seed}: {corner:?}");
         assert_eq!(corner.released_by_support, 0, "seed {seed}: {corner:?}");
     }
+}
+
+/// The recorder replays the run: every object and piece that existed has a node, gone
+/// ones end hidden (scale 0), fallen pieces end lower than they started, and the file
+/// holds the animation; the same run gives the same bytes.
+#[test]
+fn the_recorder_replays_the_run() {
+    use shardfall::blast::Recorder;
+    use shardfall::mesh::io::glb_bytes_animated;
+    let run = || {
+        let (mut w, mut b) = world(vec![tower()], WorldOptions::default().with_seed(21));
+        let s = Scenario::from_json(scenario_text()).unwrap();
+        let mut rec = Recorder::new(&w, 30.0);
+        run_scenario(&mut w, &mut b, &s, &mut |w, b, _, _| rec.frame(w, b)).unwrap();
+        let expired: Vec<u32> = w
+            .drain_events()
+            .iter()
+            .filter_map(|e| match e {
+                Event::Expired { id, .. } => Some(*id),
+                _ => None,
+            })
+            .collect();
+        let alive = w.pieces().count();
+        let (nodes, anim) = rec.finish(&w, &b, true);
+        (nodes, anim, expired, alive)
+    };
+    let (nodes, anim, expired, alive) = run();
+    assert!(
+        !expired.is_empty(),
+        "the scenario's lifecycle expires pieces"
+    );
+    // The tower (gone), every live piece and every expired one have a node.
+    assert!(nodes.len() >= 1 + alive + expired.len());
+    assert_eq!(nodes[0].name, "tower");
+    let track_of = |i: usize| anim.tracks.iter().find(|t| t.node == i);
+    let tower = track_of(0).expect("the tower disappears");
+    assert_eq!(*tower.scales.last().unwrap(), 0.0);
+    for id in &expired {
+        let i = nodes
+            .iter()
+            .position(|n| n.name.ends_with(&format!("_{id}")))
+            .expect("an expired piece keeps its node");
+        assert_eq!(*track_of(i).unwrap().scales.last().unwrap(), 0.0);
+    }
+    // Pieces that fell by support end lower than they started.
+    let mut fell = 0;
+    for (i, n) in nodes.iter().enumerate() {
+        if n.extras["shardfall"]["released"] == "support" {
+            let t = track_of(i).unwrap();
+            let (lo, hi) = n.mesh.bounds().unwrap();
+            let c = (lo + hi) * 0.5;
+            let k = t.times.len() - 1;
+            let end = t.rotations[k] * c + t.translations[k];
+            if t.scales[k] > 0.0 {
+                assert!(end.y < c.y - 1.0, "{}: {} -> {}", n.name, c.y, end.y);
+                fell += 1;
+            }
+        }
+    }
+    assert!(fell > 0);
+    for t in &anim.tracks {
+        assert!(t.times.windows(2).all(|w| w[0] < w[1]));
+    }
+    let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
+    let (nodes2, anim2, _, _) = run();
+    assert_eq!(bytes, glb_bytes_animated(&nodes2, &anim2).unwrap());
 }

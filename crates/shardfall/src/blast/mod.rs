@@ -22,11 +22,13 @@
 
 mod bvh;
 mod dispatch;
+mod record;
 mod scenario;
 mod step;
 mod world;
 
 pub use bvh::Bvh;
+pub use record::Recorder;
 pub use scenario::{
     run_scenario, BlastFailure, BlastReport, BlastTimings, RunReport, Scenario, ScenarioBlast,
     ScenarioError, StepStats,

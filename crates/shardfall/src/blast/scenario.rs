@@ -286,7 +286,8 @@ pub struct RunReport {
 }
 
 /// Runs `scenario` on `world` with `backend` (attached by the caller), calling
-/// `progress(frame, frames)` after every frame. The scenario's lifecycle (and seed,
+/// `after_frame(world, backend, frame, frames)` after every frame (progress, a
+/// [`super::Recorder`]; it is not timed). The scenario's lifecycle (and seed,
 /// when given) replace the world's.
 ///
 /// # Errors
@@ -296,7 +297,7 @@ pub fn run_scenario(
     world: &mut World,
     backend: &mut dyn PhysicsBackend,
     scenario: &Scenario,
-    progress: &mut dyn FnMut(usize, usize),
+    after_frame: &mut dyn FnMut(&World, &dyn PhysicsBackend, usize, usize),
 ) -> Result<RunReport, ScenarioError> {
     scenario.validate()?;
     world.options.lifecycle = scenario.lifecycle;
@@ -335,7 +336,7 @@ pub fn run_scenario(
         report.expired += step.expired;
         report.broken += step.broken;
         report.max_large_seen = report.max_large_seen.max(world.large_dynamic_count());
-        progress(frame + 1, frames);
+        after_frame(world, backend, frame + 1, frames);
     }
     let _ = start_time;
     report.pieces = world.pieces().count();

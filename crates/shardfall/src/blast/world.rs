@@ -355,69 +355,87 @@ impl World {
     pub fn output_nodes(&self, backend: &dyn PhysicsBackend) -> Vec<OutputNode> {
         let mut out = Vec::new();
         for o in self.objects.iter().filter(|o| o.intact) {
-            let terrain = o.info().map(|i| Value::from(i.terrain.name()));
-            let mut node = |name: String, mesh: Mesh| {
-                let volume = mesh.signed_volume();
-                let mut extras = o.object.extras.clone().unwrap_or_else(|| json!({}));
-                if !extras.is_object() {
-                    extras = json!({ "extras": extras });
-                }
-                extras["shardfall"] = json!({
-                    "source": o.object.name,
-                    "terrain": terrain.clone().unwrap_or(Value::Null),
-                    "released": Value::Null,
-                    "volume": volume,
-                });
-                out.push(OutputNode {
-                    name,
-                    mesh,
-                    extras,
-                    attributes: Default::default(),
-                });
-            };
-            if o.tile.is_some() {
-                node(o.object.name.clone(), self.object_mesh(o));
-                continue;
-            }
-            let single = o.object.lods.len() == 1 && o.object.lods[0].parts.len() == 1;
-            for lod in &o.object.lods {
-                for part in &lod.parts {
-                    let name = if single {
-                        o.object.name.clone()
-                    } else {
-                        format!("{}/{}", o.object.name, part.name)
-                    };
-                    node(name, part.mesh.clone());
-                }
-            }
+            out.extend(self.object_nodes(o));
         }
         for p in self.pieces.values() {
             let pose = match p.state {
                 PieceState::Static => Pose::IDENTITY,
                 PieceState::Dynamic => backend.pose(p.id).unwrap_or(Pose::IDENTITY),
             };
-            let mut info = json!({
-                "source": p.source,
-                "terrain": p.terrain.name(),
-                "released": p.released.map(Release::name),
-                "volume": p.mass.volume,
-            });
-            if let Some(cell) = p.cell {
-                info["cell"] = json!(cell);
-            }
-            let kind = if p.kind == PieceKind::Leaf {
-                "leaves"
-            } else {
-                "fragment"
-            };
-            out.push(OutputNode {
-                name: format!("{}/{kind}_{}", p.source, p.id),
-                mesh: pose.mesh(&p.mesh),
-                extras: json!({ "shardfall": info }),
-                attributes: Default::default(),
-            });
+            let mut node = self.piece_node(p);
+            node.mesh = pose.mesh(&p.mesh);
+            out.push(node);
         }
         out
+    }
+
+    /// The nodes of an object as it is now: every part of every LOD (one node named after
+    /// the object when it has a single part), the ground tile with its craters.
+    #[must_use]
+    pub fn object_nodes(&self, o: &WorldObject) -> Vec<OutputNode> {
+        let mut out = Vec::new();
+        let terrain = o.info().map(|i| Value::from(i.terrain.name()));
+        let mut node = |name: String, mesh: Mesh| {
+            let volume = mesh.signed_volume();
+            let mut extras = o.object.extras.clone().unwrap_or_else(|| json!({}));
+            if !extras.is_object() {
+                extras = json!({ "extras": extras });
+            }
+            extras["shardfall"] = json!({
+                "source": o.object.name,
+                "terrain": terrain.clone().unwrap_or(Value::Null),
+                "released": Value::Null,
+                "volume": volume,
+            });
+            out.push(OutputNode {
+                name,
+                mesh,
+                extras,
+                attributes: Default::default(),
+            });
+        };
+        if o.tile.is_some() {
+            node(o.object.name.clone(), self.object_mesh(o));
+            return out;
+        }
+        let single = o.object.lods.len() == 1 && o.object.lods[0].parts.len() == 1;
+        for lod in &o.object.lods {
+            for part in &lod.parts {
+                let name = if single {
+                    o.object.name.clone()
+                } else {
+                    format!("{}/{}", o.object.name, part.name)
+                };
+                node(name, part.mesh.clone());
+            }
+        }
+        out
+    }
+
+    /// A piece's node at rest (its rest-frame mesh), named `<source>/fragment_<id>` (leaves:
+    /// `<source>/leaves_<id>`), with its `shardfall` extras as they are now.
+    #[must_use]
+    pub fn piece_node(&self, p: &Piece) -> OutputNode {
+        let mut info = json!({
+            "source": p.source,
+            "terrain": p.terrain.name(),
+            "released": p.released.map(Release::name),
+            "volume": p.mass.volume,
+        });
+        if let Some(cell) = p.cell {
+            info["cell"] = json!(cell);
+        }
+        let kind = if p.kind == PieceKind::Leaf {
+            "leaves"
+        } else {
+            "fragment"
+        };
+        OutputNode {
+            name: format!("{}/{kind}_{}", p.source, p.id),
+            mesh: (*p.mesh).clone(),
+            extras: json!({ "shardfall": info }),
+            attributes: Default::default(),
+        }
     }
 
     /// A new piece id.

@@ -67,6 +67,10 @@ pub struct Animation {
     pub name: String,
     /// At most one track per node, in any order (written sorted by node index).
     pub tracks: Vec<NodeTrack>,
+    /// When true, each animated node's static TRS is its *last* key instead of its rest
+    /// placement, so a viewer that does not play animations shows the end of the run
+    /// (pieces where they came to rest, expired ones at scale 0).
+    pub end_state: bool,
 }
 
 /// The nodes as [`super::glb_bytes`] writes them, plus `animation`: for each track a
@@ -110,9 +114,18 @@ pub fn glb_bytes_animated(nodes: &[OutputNode], animation: &Animation) -> Result
             .iter()
             .zip(&track.translations)
             .flat_map(|(r, t)| (r.normalize() * centre + *t).as_vec3().to_array());
-        let rotations = short_way(&track.rotations)
-            .into_iter()
-            .flat_map(|q| q.as_quat().to_array());
+        let short = short_way(&track.rotations);
+        if animation.end_state {
+            let k = times.len() - 1;
+            let r = short[k];
+            let t = r * centre + track.translations[k];
+            let s = track.scales[k] as f32;
+            let node = &mut doc.root["nodes"][track.node];
+            node["translation"] = json!(t.as_vec3().to_array().map(f64::from));
+            node["rotation"] = json!(r.as_quat().to_array().map(f64::from));
+            node["scale"] = json!([f64::from(s), f64::from(s), f64::from(s)]);
+        }
+        let rotations = short.into_iter().flat_map(|q| q.as_quat().to_array());
         let scales = track.scales.iter().flat_map(|s| [*s as f32; 3]);
         let outputs = [
             ("translation", "VEC3", le_bytes(translations)),
