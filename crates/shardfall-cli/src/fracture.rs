@@ -11,7 +11,6 @@ use serde_json::{json, Value};
 use shardfall::clip::{FractureOptions, Fracturer};
 use shardfall::fragment::{Bond, FragmentSet};
 use shardfall::mesh::io::{self, LoadedNode, OutputNode};
-use shardfall::mesh::Mesh;
 use shardfall::object::{fracture_object, Mode, ObjectOptions, ObjectTimings};
 use shardfall::pattern::{Material, Pattern};
 use shardfall::placement::Placement;
@@ -112,41 +111,6 @@ pub fn placement_for(pattern: &Pattern, seed: u64, at: DVec3, radius: f64) -> Pl
         Material::Wood => Placement::with_grain(seed, at, radius, DVec3::Y),
         Material::Concrete => Placement::random(seed, at, radius),
     }
-}
-
-/// A fracture and how long the cut took.
-pub struct Outcome {
-    /// The fragments.
-    pub set: FragmentSet,
-    /// The cutter's counters.
-    pub stats: shardfall::clip::FractureStats,
-    /// Milliseconds spent in the cut (the pattern's exact complex already built).
-    pub millis: f64,
-    /// Milliseconds spent building the pattern's exact cell complex (once per pattern; a
-    /// program that keeps its `Fracturer` pays it once for all blasts with that pattern).
-    pub prepare_millis: f64,
-}
-
-/// Cuts `mesh`, timing the cut alone.
-pub fn cut(
-    mesh: &Mesh,
-    pattern: &Pattern,
-    placement: &Placement,
-    options: &FractureOptions,
-) -> anyhow::Result<Outcome> {
-    let mut fracturer = Fracturer::new();
-    let start = Instant::now();
-    fracturer.prepare(pattern)?;
-    let prepare_millis = start.elapsed().as_secs_f64() * 1e3;
-    let start = Instant::now();
-    let set = fracturer.fracture(mesh, pattern, placement, options)?;
-    let millis = start.elapsed().as_secs_f64() * 1e3;
-    Ok(Outcome {
-        set,
-        stats: fracturer.last_stats().clone(),
-        millis,
-        prepare_millis,
-    })
 }
 
 /// One glb node per fragment, `<prefix>fragment_<k>`, extras

@@ -14,6 +14,7 @@ mod pattern;
 mod prepare;
 mod progress;
 mod report;
+mod simulate;
 
 use std::process::ExitCode;
 
@@ -39,8 +40,10 @@ enum Command {
     Crater(crater::CraterArgs),
     /// Describe a mesh file (per node) or a pattern file (.json).
     Inspect(inspect::InspectArgs),
-    /// Fracture a built-in scene (a building and a boulder) and write the result.
+    /// Run the built-in scene under a scripted sequence of blasts (animated glb + report).
     Demo(demo::DemoArgs),
+    /// Run a scenario of blasts on a scene with physics (animated glb + report).
+    Simulate(simulate::SimulateArgs),
 }
 
 /// An error in what the user asked for (as opposed to a failure while doing it).
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
         Command::Crater(a) => crater::run(&a),
         Command::Inspect(a) => inspect::run(&a),
         Command::Demo(a) => demo::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -103,6 +107,8 @@ fn exit_code(err: &anyhow::Error) -> u8 {
             || e.is::<shardfall::pattern::PatternError>()
             || e.is::<shardfall::repair::RepairError>()
             || e.is::<shardfall::terrain::CraterError>()
+            || e.is::<shardfall::scene::SceneError>()
+            || e.is::<shardfall::blast::ScenarioError>()
             || e.downcast_ref::<shardfall::object::ObjectError>()
                 .is_some_and(|o| {
                     !matches!(

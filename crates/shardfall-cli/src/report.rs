@@ -5,9 +5,8 @@
 
 use glam::{DMat3, DVec3};
 use serde_json::{json, Value};
-use shardfall::clip::FractureStats;
 use shardfall::fragment::{Fragment, FragmentSet};
-use shardfall::mesh::{Mesh, Topology};
+use shardfall::mesh::Topology;
 use shardfall::placement::Placement;
 
 /// Wall-clock times of the stages, in milliseconds.
@@ -60,48 +59,9 @@ fn fragment(f: &Fragment) -> Value {
     })
 }
 
-fn stats(s: &FractureStats) -> Value {
-    json!({
-        "cells_touched": s.cells_touched,
-        "triangles_whole": s.triangles_whole,
-        "triangles_clipped": s.triangles_clipped,
-        "caps": s.caps,
-        "cap_fallbacks": s.cap_fallbacks,
-        "degenerate_dropped": s.degenerate_dropped,
-        "reversed_pairs_dropped": s.reversed_pairs_dropped,
-    })
-}
-
 /// |Σ fragment volumes − input volume| / input volume.
 pub fn volume_error(set: &FragmentSet, input_volume: f64) -> f64 {
     (set.total_volume() - input_volume).abs() / input_volume.abs()
-}
-
-/// Everything known about one fracture. `pattern` describes where the pattern came from.
-pub fn fracture(
-    input: &Mesh,
-    pattern: Value,
-    place: &Placement,
-    set: &FragmentSet,
-    fracture_stats: &FractureStats,
-    timings: Timings,
-) -> Value {
-    let input_volume = input.signed_volume();
-    json!({
-        "input": { "triangles": input.triangle_count(), "volume": input_volume },
-        "pattern": pattern,
-        "placement": placement(place),
-        "fragments": set.fragments.iter().map(fragment).collect::<Vec<_>>(),
-        "bonds": set.bonds.iter().map(|b| json!({ "a": b.a, "b": b.b, "area": b.area })).collect::<Vec<_>>(),
-        "volume_error": volume_error(set, input_volume),
-        "stats": stats(fracture_stats),
-        "timings_ms": {
-            "load": timings.load,
-            "fracture": timings.fracture,
-            "prepare": timings.prepare,
-            "write": timings.write,
-        },
-    })
 }
 
 /// The glb extras of a fragment: `{"shardfall": {"cell": i, "source": "<node>",

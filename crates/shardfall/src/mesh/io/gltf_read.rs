@@ -98,6 +98,9 @@ pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>,
         let Some(mesh_index) = node.mesh else {
             continue;
         };
+        if hidden(world) {
+            continue;
+        }
         let gmesh = root.meshes.get(mesh_index.value()).ok_or_else(|| {
             err(format!(
                 "node {i} uses mesh {} which does not exist",
@@ -325,7 +328,7 @@ pub(super) fn read_hierarchy(bytes: &[u8], base: Option<&Path>) -> Result<GltfHi
                     e.insert(read_mesh(&reader, m, gmesh)?)
                 }
             };
-            if !source.indices.is_empty() {
+            if !source.indices.is_empty() && !hidden(world) {
                 let mut placed = source.clone();
                 transform_mesh(&mut placed, world);
                 placed.validate()?;
@@ -431,6 +434,14 @@ fn local_transform(node: &gltf::json::Node) -> DMat4 {
 
 /// Applies a node's world transform: positions in `f64`, normals by the inverse
 /// transpose, and a mirroring transform flips the winding so triangles stay outward.
+/// True for a node scaled to nothing (a glTF way to hide it: Shardfall's animated output
+/// leaves expired pieces at scale 0). Its mesh is not read: it would be all degenerate.
+fn hidden(world: DMat4) -> bool {
+    let d = world.determinant();
+    // Non-finite transforms are not hidden: they reach validation and its typed error.
+    d.is_finite() && d.abs() <= 1e-300
+}
+
 fn transform_mesh(mesh: &mut Mesh, world: DMat4) {
     let linear = DMat3::from_mat4(world);
     let det = linear.determinant();

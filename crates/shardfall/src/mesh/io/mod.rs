@@ -237,7 +237,9 @@ pub struct LoadedNode {
     pub attributes: VertexAttributes,
 }
 
-/// Reads every mesh node of the file at `path`, the format chosen by extension.
+/// Reads every mesh node of the file at `path`, the format chosen by extension. glTF
+/// nodes whose world transform is singular (scaled to zero: hidden, e.g. expired pieces
+/// in an animated run) are skipped.
 ///
 /// # Errors
 /// [`IoError::UnknownFormat`] for an unknown extension, [`IoError::Io`] when the file
