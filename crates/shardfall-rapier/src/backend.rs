@@ -7,7 +7,9 @@ use glam::{DMat3, DVec3};
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::parry::mass_properties::MassProperties as RapierMass;
 use rapier3d_f64::parry::shape::SharedShape;
-use rapier3d_f64::prelude::{ColliderBuilder, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle};
+use rapier3d_f64::prelude::{
+    ColliderBuilder, PhysicsWorld, Pose as RapierPose, RigidBodyBuilder, RigidBodyHandle,
+};
 use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
 use shardfall::mesh::Mesh;
 
@@ -17,6 +19,19 @@ use crate::RapierOptions;
 /// Density, kg/m³, of a body whose given mass is not usable (zero, negative or NaN): its
 /// mass is then taken from its collider's volume at this density (concrete).
 pub const FALLBACK_DENSITY: f64 = 2400.0;
+
+/// Rapier's per-step sleep threshold, m/s, of a body that has stayed in place for
+/// `time_until_sleep` (see `RapierBackend::settle`): high enough that jitter in place does not
+/// count as motion.
+const CALM_THRESHOLD: f64 = 1.0e3;
+
+/// How much farther a debris body may wander and still count as in place once it has been
+/// awake for [`RapierOptions::debris_settle_time`] (see `RapierBackend::settle`).
+const DEADLINE_REACH_FACTOR: f64 = 10.0;
+
+/// Linear and angular damping, 1/s, of a debris body past its settle time that stays in place
+/// (see `RapierBackend::settle`): it stops its rocking within a few steps.
+const SETTLE_DAMPING: f64 = 20.0;
 
 /// What a [`RapierBackend`] holds and what its last step cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -59,6 +74,17 @@ struct Entry {
     dynamic: bool,
     shape: Option<ShapeKind>,
     mass_fallback: bool,
+    /// Radius of the sphere about the body origin that holds the piece.
+    radius: f64,
+    /// Where the body was when it last left its neighbourhood, and the seconds since (see
+    /// `RapierBackend::settle`).
+    anchor: Option<(RapierPose, f64)>,
+    /// Seconds awake without a break.
+    awake_for: f64,
+    /// Whether it was added as debris.
+    debris: bool,
+    /// Value of `RapierBackend::substeps` when the body was last seen awake.
+    awake_at: u64,
 }
 
 /// A [`PhysicsBackend`] on Rapier (`rapier3d-f64`): fixed bodies with triangle-mesh
@@ -84,6 +110,8 @@ pub struct RapierBackend {
     options: RapierOptions,
     entries: BTreeMap<u32, Entry>,
     counters: RapierCounters,
+    /// Rapier steps taken so far.
+    substeps: u64,
 }
 
 impl std::fmt::Debug for RapierBackend {
@@ -113,16 +141,16 @@ impl RapierBackend {
         };
         world.gravity = shape::vec_in(-up * options.gravity);
         world.integration_parameters.num_solver_iterations = options.solver_iterations.max(1);
-        if options.prediction_distance.is_finite() && options.prediction_distance > 0.0 {
-            // Rapier's length unit stays 1 m, so the normalized distance is in metres.
-            world.integration_parameters.normalized_prediction_distance =
-                options.prediction_distance;
-        }
+        // Twice Rapier's stiffness against fixed bodies: under a pile, its default lets the
+        // bottom pieces sink 2 cm into the ground.
+        let params = &mut world.integration_parameters;
+        params.static_contact_softness.natural_frequency *= 2.0;
         RapierBackend {
             world,
             options,
             entries: BTreeMap::new(),
             counters: RapierCounters::default(),
+            substeps: 0,
         }
     }
 
@@ -152,7 +180,7 @@ impl RapierBackend {
                 Some(ShapeKind::Hull) => c.hulls += 1,
                 Some(ShapeKind::Decomposition) => c.decompositions += 1,
                 Some(ShapeKind::BoxFallback) => c.box_fallbacks += 1,
-                Some(ShapeKind::TriMesh) => {}
+                Some(ShapeKind::TriMesh | ShapeKind::StaticHull) => {}
                 None => c.without_collider += 1,
             }
         }
@@ -184,6 +212,108 @@ impl RapierBackend {
             .restitution(self.options.restitution)
     }
 
+    /// Sets Rapier's prediction distance for the coming step: what the fastest awake body
+    /// travels in it (gravity included) plus 10 %, within
+    /// [`RapierOptions::prediction_distance`] and [`RapierOptions::max_prediction_distance`].
+    fn adapt_prediction(&mut self, dt: f64) {
+        let base = positive_or(self.options.prediction_distance, 0.02);
+        let cap = positive_or(self.options.max_prediction_distance, base).max(base);
+        let g = self.world.gravity.length() * dt;
+        let fastest = self
+            .world
+            .islands
+            .active_bodies()
+            .filter_map(|h| self.world.bodies.get(h))
+            .map(|b| b.linvel().length())
+            .fold(0.0, f64::max);
+        let travel = (fastest + g) * dt * 1.1;
+        // Rapier's length unit stays 1 m, so the normalized distance is in metres.
+        self.world
+            .integration_parameters
+            .normalized_prediction_distance = travel.clamp(base, cap);
+    }
+
+    /// Lets calm bodies fall asleep even while their island's contacts still jitter.
+    ///
+    /// Rapier puts a whole island (bodies connected by contacts) to sleep at once, when every
+    /// body has stayed below its sleep threshold for `time_until_sleep`, and it measures that
+    /// on each body's pose change *per step*. In a pile of fracture pieces a few slivers
+    /// pressed between heavy neighbours keep jittering in place (solver position corrections
+    /// and contact points popping in and out, a few millimetres back and forth), so the pile,
+    /// often the whole debris field as one island, never sleeps. Here a body that has stayed
+    /// within `sleep_linear_threshold · time_until_sleep` of where it was (farthest point,
+    /// rotation included) for `time_until_sleep` no longer holds its island awake: Rapier's
+    /// per-step threshold is lifted for it until it leaves that neighbourhood. A debris body
+    /// awake for [`RapierOptions::debris_settle_time`] may wander ten times as far, and is
+    /// damped ([`SETTLE_DAMPING`]) while it does, so pieces rocking in place in a pile come to
+    /// rest too.
+    fn settle(&mut self, dt: f64) {
+        let linear = self.options.sleep_linear_threshold;
+        let time = self.options.time_until_sleep;
+        if !(linear >= 0.0 && time.is_finite() && time >= 0.0) {
+            return;
+        }
+        let reach = linear * time;
+        let deadline = self.options.debris_settle_time;
+        let now = self.substeps;
+        let active: Vec<_> = self.world.islands.active_bodies().collect();
+        for handle in active {
+            let Some(body) = self.world.bodies.get(handle) else {
+                continue;
+            };
+            let Ok(id) = u32::try_from(body.user_data) else {
+                continue;
+            };
+            let Some(entry) = self.entries.get_mut(&id).filter(|e| e.dynamic) else {
+                continue;
+            };
+            let position = *body.position();
+            if entry.awake_at + 1 != now {
+                entry.awake_for = 0.0;
+            }
+            entry.awake_for += dt;
+            let reach = if entry.debris && entry.awake_for >= deadline {
+                reach * DEADLINE_REACH_FACTOR
+            } else {
+                reach
+            };
+            let (anchor, since) = match entry.anchor {
+                // Just woken, new, or out of its neighbourhood: a new anchor.
+                Some((anchor, since))
+                    if entry.awake_at + 1 == now && {
+                        let moved = (position.translation - anchor.translation).length()
+                            + position.rotation.angle_between(anchor.rotation) * entry.radius;
+                        moved <= reach
+                    } =>
+                {
+                    (anchor, since + dt)
+                }
+                _ => (position, 0.0),
+            };
+            entry.anchor = Some((anchor, since));
+            entry.awake_at = now;
+            let in_place = since >= time;
+            let threshold = if in_place { CALM_THRESHOLD } else { linear };
+            let damping = if in_place && entry.debris && entry.awake_for >= deadline {
+                SETTLE_DAMPING
+            } else {
+                0.0
+            };
+            let changed = body.activation().normalized_linear_threshold != threshold
+                || body.linear_damping() != damping
+                || body.angular_damping() != damping;
+            if changed {
+                if let Some(body) = self.world.bodies.get_mut(handle) {
+                    if body.activation().normalized_linear_threshold != threshold {
+                        body.activation_mut().normalized_linear_threshold = threshold;
+                    }
+                    body.set_linear_damping(damping);
+                    body.set_angular_damping(damping);
+                }
+            }
+        }
+    }
+
     fn apply_sleep_thresholds(&mut self, handle: RigidBodyHandle) {
         if let Some(body) = self.world.bodies.get_mut(handle) {
             let activation = body.activation_mut();
@@ -191,6 +321,15 @@ impl RapierBackend {
             activation.angular_threshold = self.options.sleep_angular_threshold;
             activation.time_until_sleep = self.options.time_until_sleep;
         }
+    }
+}
+
+/// `value` when finite and positive, else `fallback`.
+fn positive_or(value: f64, fallback: f64) -> f64 {
+    if value.is_finite() && value > 0.0 {
+        value
+    } else {
+        fallback
     }
 }
 
@@ -239,10 +378,10 @@ impl PhysicsBackend for RapierBackend {
             .pose(shape::pose_in(pose.rotation, pose.apply(offset)))
             .user_data(u128::from(id));
         let handle = self.world.insert_body(body);
-        let shape = shape::static_shape(mesh, offset).map(|s| {
+        let shape = shape::static_shape(mesh, offset).map(|(s, kind)| {
             let collider = self.collider(s);
             self.world.insert_collider(collider, Some(handle));
-            ShapeKind::TriMesh
+            kind
         });
         self.entries.insert(
             id,
@@ -252,6 +391,11 @@ impl PhysicsBackend for RapierBackend {
                 dynamic: false,
                 shape,
                 mass_fallback: false,
+                radius: 0.0,
+                anchor: None,
+                awake_at: 0,
+                awake_for: 0.0,
+                debris: false,
             },
         );
     }
@@ -298,6 +442,11 @@ impl PhysicsBackend for RapierBackend {
                 dynamic: true,
                 shape,
                 mass_fallback,
+                radius,
+                anchor: None,
+                awake_at: 0,
+                awake_for: 0.0,
+                debris: body.debris,
             },
         );
     }
@@ -327,9 +476,13 @@ impl PhysicsBackend for RapierBackend {
         #[cfg(not(target_arch = "wasm32"))]
         let start = std::time::Instant::now();
         let substeps = self.options.substeps.max(1);
-        self.world.integration_parameters.dt = dt / f64::from(substeps);
+        let dt_sub = dt / f64::from(substeps);
+        self.world.integration_parameters.dt = dt_sub;
         for _ in 0..substeps {
+            self.adapt_prediction(dt_sub);
             self.world.step();
+            self.substeps += 1;
+            self.settle(dt / f64::from(substeps));
         }
         self.counters.steps += 1;
         #[cfg(not(target_arch = "wasm32"))]

@@ -31,8 +31,18 @@ pub struct RapierOptions {
     /// Restitution coefficient of every collider. Default `0.1`.
     pub restitution: f64,
     /// Linear speed, m/s, below which a body may fall asleep. Default `0.05` (Rapier's).
+    ///
+    /// Rapier puts a whole island (bodies linked by contacts) to sleep at once, when each
+    /// has moved less than this per step (farthest point, solver corrections included) for
+    /// [`Self::time_until_sleep`]. In a pile of fracture pieces a few slivers jitter in place
+    /// for ever, so the backend also counts as at rest a body that has stayed within
+    /// `sleep_linear_threshold · time_until_sleep` (2.5 cm by default) of one spot for
+    /// `time_until_sleep`, and a debris body past [`Self::debris_settle_time`] within ten
+    /// times that.
     pub sleep_linear_threshold: f64,
     /// Angular speed, rad/s, below which a body may fall asleep. Default `0.5` (Rapier's).
+    /// Rapier 0.36 applies it only to bodies without a collider; the spin of the others
+    /// counts through the motion of their farthest point.
     pub sleep_angular_threshold: f64,
     /// Seconds a body must stay below both thresholds before it sleeps. Default `0.5`.
     pub time_until_sleep: f64,
@@ -53,12 +63,23 @@ pub struct RapierOptions {
     /// in metres (small fast debris tunnels through thin walls otherwise); `0` turns CCD off.
     /// It costs only while such a body moves fast. Default `0.25`.
     pub ccd_max_radius: f64,
-    /// Distance, in metres, at which Rapier starts making (speculative) contacts. A body
-    /// that travels farther than this in one step can sink into what it hits before it is
-    /// pushed out: with Rapier's `0.02`, a box dropped from 5 m sinks 9 cm into the ground at
-    /// 60 Hz. The default `0.2` covers 12 m/s at 60 Hz per substep; it costs contact pairs
-    /// between awake bodies that are close but not touching.
+    /// Least distance, in metres, at which Rapier starts making (speculative) contacts.
+    /// Default `0.02` (Rapier's). Each step the backend raises it to what the fastest awake
+    /// body travels in that step (gravity included, plus 10 %), up to
+    /// [`Self::max_prediction_distance`]: a fast body gets its contacts before it reaches
+    /// what it hits instead of sinking in (with a fixed `0.02`, a box dropped from 5 m sank
+    /// 9 cm into the ground at 60 Hz), and resting or slow scenes pay only for `0.02` (a
+    /// fixed `0.2` made every step of a debris pile about 2.8 times dearer).
     pub prediction_distance: f64,
+    /// Most prediction distance, in metres, however fast bodies move. Default `0.2`: covers
+    /// 12 m/s at 60 Hz per substep (a 7 m fall); faster bodies rely on CCD
+    /// ([`Self::ccd_max_radius`]) or more [`Self::substeps`].
+    pub max_prediction_distance: f64,
+    /// Seconds after which a debris body that is still awake but keeps within ten times the
+    /// usual sleep neighbourhood (see [`Self::sleep_linear_threshold`]) counts as at rest
+    /// and is damped still, so a pile with a few pieces rocking in place still falls asleep.
+    /// Default `3.0`. Non-debris bodies never get this.
+    pub debris_settle_time: f64,
 }
 
 impl Default for RapierOptions {
@@ -79,7 +100,9 @@ impl Default for RapierOptions {
             decomposition_max_parts: 16,
             decomposition_max_triangles: 4096,
             ccd_max_radius: 0.25,
-            prediction_distance: 0.2,
+            prediction_distance: 0.02,
+            max_prediction_distance: 0.2,
+            debris_settle_time: 3.0,
         }
     }
 }

@@ -56,6 +56,8 @@ pub(crate) enum ShapeKind {
     BoxFallback,
     /// A triangle mesh (fixed bodies).
     TriMesh,
+    /// The convex hull of a fixed body whose mesh is a closed convex solid.
+    StaticHull,
 }
 
 /// The finite points of `mesh` in the body frame (minus `offset`).
@@ -77,9 +79,11 @@ fn valid_indices(mesh: &Mesh) -> Vec<[u32; 3]> {
         .collect()
 }
 
-/// The fixed-body shape of `mesh`: a triangle mesh in the body frame, or `None` when it has
-/// no usable triangle (empty, out-of-range indices, non-finite or all-degenerate vertices).
-pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<SharedShape> {
+/// The fixed-body shape of `mesh` in the body frame: its convex hull when the mesh is a
+/// closed convex solid (a slab, a box tile: solid, so nothing pressed into it can end up
+/// inside or behind a face), else a triangle mesh; `None` when it has no usable triangle
+/// (empty, out-of-range indices, non-finite or all-degenerate vertices).
+pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<(SharedShape, ShapeKind)> {
     if mesh.positions.iter().any(|p| !p.is_finite()) {
         return None;
     }
@@ -88,10 +92,29 @@ pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<SharedShape> {
     if indices.is_empty() {
         return None;
     }
+    if let Some(hull) = convex_solid(&points, &indices) {
+        return Some((hull, ShapeKind::StaticHull));
+    }
     // Internal-edge fixing keeps bodies from catching on the seams between coplanar
     // triangles (ground tiles, fracture caps); degenerate triangles are dropped.
     let flags = TriMeshFlags::FIX_INTERNAL_EDGES | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES;
-    SharedShape::trimesh_with_flags(points, indices, flags).ok()
+    SharedShape::trimesh_with_flags(points, indices, flags)
+        .ok()
+        .map(|t| (t, ShapeKind::TriMesh))
+}
+
+/// The convex hull of a closed mesh whose enclosed volume is (within 0.1 %) its hull's:
+/// the mesh is a convex solid. `None` for open, flat or concave meshes.
+fn convex_solid(points: &[Vector], indices: &[[u32; 3]]) -> Option<SharedShape> {
+    let mesh_volume = volume(points, indices);
+    if !(mesh_volume > 0.0) {
+        return None;
+    }
+    let hull = SharedShape::convex_hull(points)?;
+    let hull_volume = hull.mass_properties(1.0).mass();
+    // An open mesh (a single ground quad, a terrain sheet) encloses no volume; a closed
+    // concave one encloses less than its hull.
+    ((hull_volume - mesh_volume).abs() <= 1e-3 * hull_volume).then_some(hull)
 }
 
 /// The dynamic-body shape of `mesh`: its convex hull, a V-HACD decomposition when the

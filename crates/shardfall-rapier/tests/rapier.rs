@@ -435,3 +435,61 @@ fn bad_input_does_not_panic() {
     assert!(physics.pose(1).unwrap().translation.is_finite());
     assert!(physics.pose(3).unwrap().translation.is_finite());
 }
+
+#[test]
+fn fractured_pile_falls_asleep() {
+    let mut physics = RapierBackend::default();
+    physics.add_static(0, &ground_at(DVec3::ZERO), Pose::IDENTITY);
+    let fragments = fracture_box(DVec3::new(0.0, 1.5, 0.0), 100, 7);
+    assert!(fragments.len() >= 60, "{}", fragments.len());
+    for (i, f) in fragments.iter().enumerate() {
+        let mass = f.mass.with_density(DENSITY);
+        physics.add_dynamic(DynamicBody {
+            id: i as u32 + 1,
+            mesh: &f.mesh,
+            mass: mass.mass,
+            centre_of_mass: mass.centroid,
+            inertia: mass.inertia,
+            pose: Pose::IDENTITY,
+            linear_velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+            debris: true,
+        });
+    }
+    for _ in 0..360 {
+        physics.step(DT);
+    }
+    let asleep = (1..=fragments.len() as u32)
+        .filter(|&id| physics.is_sleeping(id))
+        .count();
+    let c = physics.counters();
+    assert_eq!(c.awake_bodies, fragments.len() - asleep, "{c:?}");
+    assert!(
+        asleep * 10 >= fragments.len() * 9,
+        "{asleep} of {} asleep after 6 s",
+        fragments.len()
+    );
+    for (i, f) in fragments.iter().enumerate() {
+        let low = lowest(&physics, i as u32 + 1, &f.mesh);
+        assert!(low > -0.02, "piece {} below the ground: {low}", i + 1);
+    }
+}
+
+#[test]
+fn box_dropped_from_5_m_never_sinks() {
+    let mut physics = RapierBackend::default();
+    physics.add_static(0, &ground_at(DVec3::ZERO), Pose::IDENTITY);
+    let cube = cuboid(DVec3::splat(0.5)).translated(DVec3::new(0.0, 5.5, 0.0));
+    add_piece(&mut physics, 1, &cube, Pose::IDENTITY, false);
+    let mut fastest: f64 = 0.0;
+    for step in 0..240 {
+        physics.step(DT);
+        fastest = fastest.max(speed(&physics, 1));
+        let low = lowest(&physics, 1, &cube);
+        assert!(low > -0.02, "step {step}: {low} below the ground top");
+    }
+    assert!(fastest > 9.0, "it fell 5 m: {fastest} m/s");
+    let low = lowest(&physics, 1, &cube);
+    assert!((-0.01..0.03).contains(&low), "rests on the ground: {low}");
+    assert!(physics.is_sleeping(1));
+}
