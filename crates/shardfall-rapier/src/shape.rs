@@ -107,7 +107,7 @@ pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<(SharedShape, S
 /// the mesh is a convex solid. `None` for open, flat or concave meshes.
 fn convex_solid(points: &[Vector], indices: &[[u32; 3]]) -> Option<SharedShape> {
     let mesh_volume = volume(points, indices);
-    if !(mesh_volume > 0.0) {
+    if mesh_volume.is_nan() || mesh_volume <= 0.0 {
         return None;
     }
     let hull = SharedShape::convex_hull(points)?;
