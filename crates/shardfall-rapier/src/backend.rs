@@ -29,8 +29,8 @@ const CALM_THRESHOLD: f64 = 1.0e3;
 /// awake for [`RapierOptions::debris_settle_time`] (see `RapierBackend::settle`).
 const DEADLINE_REACH_FACTOR: f64 = 10.0;
 
-/// Linear and angular damping, 1/s, of a debris body past its settle time that stays in place
-/// (see `RapierBackend::settle`): it stops its rocking within a few steps.
+/// Linear and angular damping, 1/s, of a debris body past its settle time that touches
+/// something (see `RapierBackend::settle`): it stops its rocking within a few steps.
 const SETTLE_DAMPING: f64 = 20.0;
 
 /// What a [`RapierBackend`] holds and what its last step cost.
@@ -244,9 +244,9 @@ impl RapierBackend {
     /// within `sleep_linear_threshold · time_until_sleep` of where it was (farthest point,
     /// rotation included) for `time_until_sleep` no longer holds its island awake: Rapier's
     /// per-step threshold is lifted for it until it leaves that neighbourhood. A debris body
-    /// awake for [`RapierOptions::debris_settle_time`] may wander ten times as far, and is
-    /// damped ([`SETTLE_DAMPING`]) while it does, so pieces rocking in place in a pile come to
-    /// rest too.
+    /// awake for [`RapierOptions::debris_settle_time`] may wander ten times as far, and while
+    /// it touches anything it is damped ([`SETTLE_DAMPING`]), so pieces that keep rocking or
+    /// spinning in a pile come to rest too; debris in flight is never damped.
     fn settle(&mut self, dt: f64) {
         let linear = self.options.sleep_linear_threshold;
         let time = self.options.time_until_sleep;
@@ -294,11 +294,17 @@ impl RapierBackend {
             entry.awake_at = now;
             let in_place = since >= time;
             let threshold = if in_place { CALM_THRESHOLD } else { linear };
-            let damping = if in_place && entry.debris && entry.awake_for >= deadline {
-                SETTLE_DAMPING
-            } else {
-                0.0
+            // Past its settle time, a debris body resting on something (not one in flight) is
+            // damped still.
+            let settling = entry.debris && entry.awake_for >= deadline && {
+                let narrow_phase = &self.world.narrow_phase;
+                body.colliders().iter().any(|&c| {
+                    narrow_phase
+                        .contact_pairs_with(c)
+                        .any(|pair| pair.has_any_active_contact())
+                })
             };
+            let damping = if settling { SETTLE_DAMPING } else { 0.0 };
             let changed = body.activation().normalized_linear_threshold != threshold
                 || body.linear_damping() != damping
                 || body.angular_damping() != damping;
