@@ -75,10 +75,11 @@ pub struct RapierOptions {
     /// 12 m/s at 60 Hz per substep (a 7 m fall); faster bodies rely on CCD
     /// ([`Self::ccd_max_radius`]) or more [`Self::substeps`].
     pub max_prediction_distance: f64,
-    /// Seconds after which a debris body that is still awake but keeps within ten times the
-    /// usual sleep neighbourhood (see [`Self::sleep_linear_threshold`]) counts as at rest
-    /// and is damped still, so a pile with a few pieces rocking in place still falls asleep.
-    /// Default `3.0`. Non-debris bodies never get this.
+    /// Seconds after which a debris body that is still awake is settled: while it touches
+    /// anything it is strongly damped (20/s, linear and angular), and it counts as at rest
+    /// within ten times the usual sleep neighbourhood (see [`Self::sleep_linear_threshold`]),
+    /// so a pile with a few pieces that keep rocking or spinning still falls asleep. Debris in
+    /// flight is not damped; non-debris bodies never get this. Default `3.0`.
     pub debris_settle_time: f64,
 }
 

@@ -13,7 +13,9 @@
 //! Index: `identity_pose_reads_back`, `dropped_box_rests_on_ground_and_sleeps`,
 //! `stack_of_three_settles`, `core_mass_sets_velocity_change`, `off_centre_impulse_spins`,
 //! `removed_bodies_are_gone`, `concave_piece_gets_decomposition`, `same_calls_same_poses`,
-//! `fractured_box_settles_on_ground`, `far_from_origin_rests_like_near`.
+//! `fractured_box_settles_on_ground`, `far_from_origin_rests_like_near`,
+//! `fractured_pile_falls_asleep` (≥ 90 % of a fractured box's pieces asleep after 6 s),
+//! `box_dropped_from_5_m_never_sinks` (checked every step).
 
 use glam::{DMat3, DQuat, DVec3};
 use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
