@@ -47,7 +47,15 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let glb = a.out.join("scene.glb");
-    let outcome = simulate(scene, &scenario, a.backend, 30.0, &glb, "shardfall demo")?;
+    let outcome = simulate(
+        scene,
+        &scenario,
+        a.backend,
+        false,
+        30.0,
+        &glb,
+        "shardfall demo",
+    )?;
     let doc = report_doc(&outcome, json!({ "scenario": scenario }))?;
     let report = a.out.join("report.json");
     write_json(&report, &doc)?;

@@ -50,6 +50,10 @@ pub struct SimulateArgs {
     /// Animation keys per second for moving pieces.
     #[arg(long, default_value_t = 30.0)]
     pub keys_per_second: f64,
+    /// Give far-from-convex pieces a convex decomposition on Rapier (off: one hull each;
+    /// a decomposition costs tens of milliseconds per piece when a blast releases them).
+    #[arg(long)]
+    pub decomposition: bool,
 }
 
 /// What one run made.
@@ -70,6 +74,7 @@ pub fn simulate(
     scene: Scene,
     scenario: &Scenario,
     backend: Backend,
+    decomposition: bool,
     keys_per_second: f64,
     out: &Path,
     label: &str,
@@ -88,7 +93,11 @@ pub fn simulate(
     let mut world = World::new(scene, options).context("cannot set up the scene")?;
     world.prepare().context("cannot prepare the patterns")?;
     let mut physics: Box<dyn PhysicsBackend> = match backend {
-        Backend::Rapier => Box::new(RapierBackend::new(RapierOptions::default())),
+        Backend::Rapier => {
+            let mut options = RapierOptions::default();
+            options.decomposition = decomposition;
+            Box::new(RapierBackend::new(options))
+        }
         Backend::Ballistic => Box::new(BallisticBackend::new(
             glam::DVec3::Y,
             if lowest.is_finite() { lowest } else { 0.0 },
@@ -196,6 +205,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
         scene,
         &scenario,
         a.backend,
+        a.decomposition,
         a.keys_per_second,
         &a.out,
         "simulating",
