@@ -8,7 +8,7 @@
 //! - `bad_*`: missing file, NaN in an OBJ, malformed pattern JSON, zero and negative
 //!   radius, zero cells, conflicting flags: exit code 2 and a message naming the problem.
 //! - `inspect_*`: closedness and volume of meshes, the summary of a pattern.
-//! - `demo_*`: the built-in scene.
+//! - the demo and `simulate` are tested in `simulate.rs`.
 //! - `real_*`: shared data (skipped with a message when absent).
 
 use std::path::{Path, PathBuf};
@@ -20,34 +20,8 @@ use shardfall::mesh::io::{self, OutputNode};
 use shardfall::mesh::primitives;
 use shardfall::pattern::Pattern;
 use shardfall_testkit::{
-    check_closed_manifold, check_oriented_outward, digest, require_data, volume,
+    check_closed_manifold, check_oriented_outward, digest, require_data, volume, TempDir,
 };
-
-/// A fresh folder for one test, removed afterwards.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("shardfall-cli-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-
-    fn path(&self, file: &str) -> PathBuf {
-        self.0.join(file)
-    }
-
-    fn str(&self, file: &str) -> String {
-        self.path(file).to_str().unwrap().to_string()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn shardfall(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_shardfall"))
@@ -215,7 +189,7 @@ fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius
 
 #[test]
 fn pattern_writes_a_valid_file() {
-    let dir = TempDir::new("pattern");
+    let dir = TempDir::new("cli-pattern");
     for (material, cells) in [("concrete", "24"), ("wood", "8")] {
         let file = dir.str(&format!("{material}.json"));
         let out = shardfall(&[
@@ -253,7 +227,7 @@ fn pattern_writes_a_valid_file() {
 
 #[test]
 fn fracture_a_box_with_negative_coordinates() {
-    let dir = TempDir::new("box");
+    let dir = TempDir::new("cli-box");
     let input = write_box(&dir);
     let doc = fracture_and_check(&dir, &input, "16", "-0.1,0.2,-0.3", "0.8");
     assert!((doc["input"]["volume"].as_f64().unwrap() - 1.0).abs() < 1e-12);
@@ -267,7 +241,7 @@ fn fracture_a_box_with_negative_coordinates() {
 
 #[test]
 fn fracture_with_a_pattern_file_and_density() {
-    let dir = TempDir::new("patternfile");
+    let dir = TempDir::new("cli-patternfile");
     let input = write_box(&dir);
     let pattern = dir.str("p.json");
     assert_ok(&shardfall(&[
@@ -324,7 +298,7 @@ fn strip_timings(v: &mut Value) {
 
 #[test]
 fn fracture_is_deterministic() {
-    let dir = TempDir::new("determinism");
+    let dir = TempDir::new("cli-determinism");
     let input = write_box(&dir);
     let run = |k: u32| {
         let (glb, report) = (
@@ -365,7 +339,7 @@ fn fracture_is_deterministic() {
 
 #[test]
 fn bad_missing_input() {
-    let dir = TempDir::new("missing");
+    let dir = TempDir::new("cli-missing");
     let out = shardfall(&[
         "fracture",
         &dir.str("nope.ply"),
@@ -386,7 +360,7 @@ fn bad_missing_input() {
 
 #[test]
 fn bad_nan_in_obj() {
-    let dir = TempDir::new("nan");
+    let dir = TempDir::new("cli-nan");
     let obj = dir.path("nan.obj");
     std::fs::write(
         &obj,
@@ -416,7 +390,7 @@ fn bad_nan_in_obj() {
 
 #[test]
 fn bad_pattern_json() {
-    let dir = TempDir::new("badjson");
+    let dir = TempDir::new("cli-badjson");
     let input = write_box(&dir);
     let pattern = dir.path("broken.json");
     std::fs::write(&pattern, "{\"format\": \"shardfall-pattern\", \"cells\": [").unwrap();
@@ -441,7 +415,7 @@ fn bad_pattern_json() {
 
 #[test]
 fn bad_numbers_on_the_command_line() {
-    let dir = TempDir::new("badnumbers");
+    let dir = TempDir::new("cli-badnumbers");
     let input = write_box(&dir);
     let glb = dir.str("o.glb");
     let base = |radius: &str, cells: &str| {
@@ -511,7 +485,7 @@ fn bad_numbers_on_the_command_line() {
 
 #[test]
 fn inspect_a_mesh_and_a_pattern() {
-    let dir = TempDir::new("inspect");
+    let dir = TempDir::new("cli-inspect");
     let input = write_box(&dir);
     let out = shardfall(&["inspect", input.to_str().unwrap()]);
     assert_ok(&out);
@@ -569,25 +543,6 @@ fn inspect_a_mesh_and_a_pattern() {
 }
 
 #[test]
-fn demo_writes_the_scene() {
-    let dir = TempDir::new("demo");
-    let out_dir = dir.str("scene");
-    let out = shardfall(&["demo", "--out", &out_dir]);
-    assert_ok(&out);
-    let nodes = io::load(&dir.path("scene/fragments.glb")).unwrap();
-    assert!(nodes.iter().any(|n| n.name.starts_with("building/")));
-    assert!(nodes.iter().any(|n| n.name.starts_with("boulder/")));
-    let doc = read_json(&dir.path("scene/report.json"));
-    for object in doc["objects"].as_array().unwrap() {
-        assert!(
-            object["volume_error"].as_f64().unwrap() < 1e-6,
-            "{}",
-            object["name"]
-        );
-    }
-}
-
-#[test]
 fn real_building_with_64_cells() {
     let Some(building) = require_data("meshes/building.ply") else {
         return;
@@ -596,7 +551,7 @@ fn real_building_with_64_cells() {
     let (lo, hi) = mesh.bounds().unwrap();
     let centre = (lo + hi) * 0.5;
     let radius = 0.5 * (hi - lo).length() * 0.5;
-    let dir = TempDir::new("building");
+    let dir = TempDir::new("cli-building");
     let at = format!("{},{},{}", centre.x, centre.y, centre.z);
     let doc = fracture_and_check(&dir, &building, "64", &at, &radius.to_string());
     assert!(doc["fragments"].as_array().unwrap().len() > 1);
@@ -635,7 +590,7 @@ fn open_box(lo: DVec3, hi: DVec3) -> shardfall::mesh::Mesh {
 
 #[test]
 fn fracture_each_node_in_the_blast_as_its_own_object() {
-    let dir = TempDir::new("nodes");
+    let dir = TempDir::new("cli-nodes");
     let input = write_nodes(
         &dir,
         "street.glb",
@@ -728,7 +683,7 @@ fn fracture_each_node_in_the_blast_as_its_own_object() {
 
 #[test]
 fn bad_open_object_without_repair_names_the_node() {
-    let dir = TempDir::new("norepair");
+    let dir = TempDir::new("cli-norepair");
     let input = write_nodes(
         &dir,
         "open.glb",

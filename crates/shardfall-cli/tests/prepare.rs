@@ -1,34 +1,11 @@
 //! `shardfall prepare` end to end: the output glb has the input's node names, what the
 //! report calls closed is closed, `--text` prints the summary, and bad input exits 2.
 
-use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use serde_json::Value;
 use shardfall::mesh::io;
-use shardfall_testkit::{check_closed_manifold, require_data, volume};
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir =
-            std::env::temp_dir().join(format!("shardfall-prepare-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-
-    fn str(&self, file: &str) -> String {
-        self.0.join(file).to_str().unwrap().to_string()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use shardfall_testkit::{check_closed_manifold, require_data, volume, TempDir};
 
 fn shardfall(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_shardfall"))
@@ -71,7 +48,7 @@ f 10 11 12
 
 #[test]
 fn prepare_fills_and_reports() {
-    let dir = TempDir::new("fill");
+    let dir = TempDir::new("prepare-fill");
     std::fs::write(dir.str("in.obj"), OPEN_BOX).unwrap();
     let out = shardfall(&[
         "prepare",
@@ -111,7 +88,7 @@ fn prepare_fills_and_reports() {
 
 #[test]
 fn prepare_options() {
-    let dir = TempDir::new("opts");
+    let dir = TempDir::new("prepare-opts");
     std::fs::write(dir.str("in.obj"), OPEN_BOX).unwrap();
     let out = shardfall(&[
         "prepare",
@@ -140,7 +117,7 @@ fn prepare_options() {
 
 #[test]
 fn prepare_bad_input_exits_2() {
-    let dir = TempDir::new("bad");
+    let dir = TempDir::new("prepare-bad");
     std::fs::write(dir.str("nan.obj"), "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n").unwrap();
     let out = shardfall(&["prepare", &dir.str("nan.obj"), "--out", &dir.str("o.glb")]);
     assert_eq!(out.status.code(), Some(2));
@@ -173,7 +150,7 @@ fn real_bunny_scan_closes() {
     let Some(path) = require_data("problem/stanford_bunny_scan_holes_69k.obj") else {
         return;
     };
-    let dir = TempDir::new("bunny");
+    let dir = TempDir::new("prepare-bunny");
     let out = shardfall(&[
         "prepare",
         path.to_str().unwrap(),

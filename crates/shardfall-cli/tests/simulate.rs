@@ -11,34 +11,14 @@
 //! - `demo` runs from a clean clone and writes `scene.glb` and `report.json`;
 //! - bad scenarios exit 2 with the problem named.
 
-use std::path::{Path, PathBuf};
+use shardfall_testkit::TempDir;
+use std::path::Path;
 use std::process::{Command, Output};
 
 use glam::DVec3;
 use serde_json::{json, Value};
 use shardfall::mesh::io::{self, OutputNode};
 use shardfall::mesh::{primitives, Mesh};
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("shardfall-sim-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-
-    fn str(&self, file: &str) -> String {
-        self.0.join(file).to_str().unwrap().to_string()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn shardfall(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_shardfall"))
@@ -118,7 +98,7 @@ fn read_json(path: &str) -> Value {
 
 #[test]
 fn released_pieces_fall_and_rest_above_the_ground_and_expired_ones_are_gone() {
-    let dir = TempDir::new("tower");
+    let dir = TempDir::new("sim-tower");
     let (scene, scenario) = (scene_file(&dir), scenario_file(&dir));
     let (out, report) = (dir.str("out.glb"), dir.str("report.json"));
     let run = shardfall(&[
@@ -204,7 +184,7 @@ fn released_pieces_fall_and_rest_above_the_ground_and_expired_ones_are_gone() {
 /// falls by support, and the same scenario gives the same bytes.
 #[test]
 fn a_rapier_run_is_recorded_and_repeatable() {
-    let dir = TempDir::new("rapier");
+    let dir = TempDir::new("sim-rapier");
     let (scene, scenario) = (scene_file(&dir), scenario_file(&dir));
     let (out, report) = (dir.str("out.glb"), dir.str("report.json"));
     assert_ok(&shardfall(&[
@@ -251,7 +231,7 @@ fn a_rapier_run_is_recorded_and_repeatable() {
 
 #[test]
 fn bad_scenarios_exit_2() {
-    let dir = TempDir::new("bad");
+    let dir = TempDir::new("sim-bad");
     let scene = scene_file(&dir);
     for (name, text) in [
         ("empty.json", "{"),
@@ -283,7 +263,7 @@ fn bad_scenarios_exit_2() {
 
 #[test]
 fn the_demo_runs() {
-    let dir = TempDir::new("demo");
+    let dir = TempDir::new("sim-demo");
     let out_dir = dir.str("demo");
     let out = shardfall(&["demo", "--out", &out_dir]);
     assert_ok(&out);
