@@ -155,11 +155,18 @@ pub fn fracture_soup(data: &[u8]) {
             // cap whose outline does not close; the cutter counts those, and only then may
             // a fragment be open.
             let cap_failures = fracturer.last_stats().cap_failures;
+            // Zero-area input triangles (collinear corners) that cannot be dropped without
+            // opening the surface pass through the cut: their pieces have zero area too,
+            // and two cut points on overlapping collinear edges share a position.
+            let degenerate_input = (0..mesh.triangle_count()).any(|t| {
+                let [a, b, c] = mesh.triangle(t);
+                (b - a).cross(c - a).length_squared() == 0.0
+            });
             let mut total = 0.0;
             for (k, f) in set.fragments.iter().enumerate() {
                 if let Err(e) = check_closed_manifold(&f.mesh) {
                     assert!(
-                        cap_failures > 0,
+                        cap_failures > 0 || (degenerate_input && e.contains("degenerate")),
                         "fragment {k} (cell {}) is not closed: {e}",
                         f.cell
                     );
