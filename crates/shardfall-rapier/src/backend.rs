@@ -5,14 +5,17 @@ use std::time::Duration;
 
 use glam::{DMat3, DVec3};
 use rapier3d_f64::math::Vector;
+use rapier3d_f64::parry::bounding_volume::BoundingVolume;
 use rapier3d_f64::parry::mass_properties::MassProperties as RapierMass;
 use rapier3d_f64::parry::shape::SharedShape;
 use rapier3d_f64::prelude::{
-    ColliderBuilder, PhysicsWorld, Pose as RapierPose, RigidBodyBuilder, RigidBodyHandle,
+    ActiveHooks, ColliderBuilder, Group, InteractionGroups, InteractionTestMode, PhysicsWorld,
+    Pose as RapierPose, RigidBodyBuilder, RigidBodyHandle,
 };
 use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
 use shardfall::mesh::Mesh;
 
+use crate::overlap::{self, Overlaps};
 use crate::shape::{self, ShapeKind};
 use crate::RapierOptions;
 
@@ -32,6 +35,14 @@ const DEADLINE_REACH_FACTOR: f64 = 10.0;
 /// Linear and angular damping, 1/s, of a debris body past its settle time that touches
 /// something (see `RapierBackend::settle`): it stops its rocking within a few steps.
 const SETTLE_DAMPING: f64 = 20.0;
+
+/// Collision groups of a debris collider: its own group, and every group but its own, so
+/// debris touches the ground, static pieces and large pieces but not other debris.
+const DEBRIS_GROUPS: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_2,
+    Group::ALL.difference(Group::GROUP_2),
+    InteractionTestMode::And,
+);
 
 /// What a [`RapierBackend`] holds and what its last step cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -57,6 +68,9 @@ pub struct RapierCounters {
     /// Dynamic bodies whose given mass or inertia was unusable and was taken from their
     /// collider instead (live count).
     pub mass_fallbacks: usize,
+    /// Pairs of bodies kept out of contact because their colliders overlapped when they
+    /// were made (hulls of pieces that shared faces), until they come apart.
+    pub overlapping_pairs: usize,
     /// Calls to [`PhysicsBackend::step`] so far.
     pub steps: u64,
     /// Wall-clock time of the last [`PhysicsBackend::step`] call (zero on targets without
@@ -83,6 +97,8 @@ struct Entry {
     awake_for: f64,
     /// Whether it was added as debris.
     debris: bool,
+    /// A ground tile (never kept out of contact, see [`crate::overlap`]).
+    ground: bool,
     /// Value of `RapierBackend::substeps` when the body was last seen awake.
     awake_at: u64,
 }
@@ -107,11 +123,17 @@ struct Entry {
 /// the same calls in the same order give bit-identical poses.
 pub struct RapierBackend {
     world: PhysicsWorld,
+    /// The normalized up axis.
+    up: DVec3,
     options: RapierOptions,
     entries: BTreeMap<u32, Entry>,
     counters: RapierCounters,
     /// Rapier steps taken so far.
     substeps: u64,
+    /// Pairs whose colliders overlapped when made, kept out of contact until apart.
+    overlaps: Overlaps,
+    /// Dynamic bodies added since the last step, to test for such overlaps.
+    pending: Vec<u32>,
 }
 
 impl std::fmt::Debug for RapierBackend {
@@ -147,10 +169,13 @@ impl RapierBackend {
         params.static_contact_softness.natural_frequency *= 2.0;
         RapierBackend {
             world,
+            up,
             options,
             entries: BTreeMap::new(),
             counters: RapierCounters::default(),
             substeps: 0,
+            overlaps: Overlaps::default(),
+            pending: Vec::new(),
         }
     }
 
@@ -167,6 +192,7 @@ impl RapierBackend {
         c.bodies = self.world.bodies.len();
         c.colliders = self.world.colliders.len();
         c.awake_bodies = self.world.islands.num_active_bodies();
+        c.overlapping_pairs = self.overlaps.len();
         c.dynamic_bodies = 0;
         c.hulls = 0;
         c.decompositions = 0;
@@ -180,7 +206,7 @@ impl RapierBackend {
                 Some(ShapeKind::Hull) => c.hulls += 1,
                 Some(ShapeKind::Decomposition) => c.decompositions += 1,
                 Some(ShapeKind::BoxFallback) => c.box_fallbacks += 1,
-                Some(ShapeKind::TriMesh | ShapeKind::StaticHull) => {}
+                Some(ShapeKind::TriMesh | ShapeKind::StaticHull | ShapeKind::GroundPrisms) => {}
                 None => c.without_collider += 1,
             }
         }
@@ -320,6 +346,57 @@ impl RapierBackend {
         }
     }
 
+    /// Records the pairs that bodies added since the last step make with overlapping
+    /// colliders (see [`crate::overlap`]): every other non-ground body whose bounds meet
+    /// theirs and whose colliders penetrate theirs by more than [`overlap::SLOP`].
+    fn collect_overlaps(&mut self) {
+        if !self.options.ignore_initial_overlaps {
+            self.pending.clear();
+        }
+        if self.pending.is_empty() {
+            return;
+        }
+        let pending = std::mem::take(&mut self.pending);
+        let (bodies, colliders) = (&self.world.bodies, &self.world.colliders);
+        let boxes: Vec<_> = self
+            .entries
+            .iter()
+            .filter(|(_, e)| !e.ground)
+            .filter_map(|(&id, e)| {
+                overlap::body_aabb(bodies, colliders, e.handle).map(|b| (id, e.handle, b))
+            })
+            .collect();
+        for id in pending {
+            let Some(&(_, handle, aabb)) = boxes.iter().find(|(i, _, _)| *i == id) else {
+                continue;
+            };
+            let mine = overlap::placed(bodies, colliders, handle);
+            for &(other, other_handle, other_aabb) in &boxes {
+                if other == id || !aabb.intersects(&other_aabb) {
+                    continue;
+                }
+                let theirs = overlap::placed(bodies, colliders, other_handle);
+                if overlap::deepest(&mine, &theirs) > overlap::SLOP {
+                    self.overlaps.insert(id, other);
+                }
+            }
+        }
+    }
+
+    /// Lets the pairs that have come apart collide again.
+    fn prune_overlaps(&mut self) {
+        let (bodies, colliders, entries) =
+            (&self.world.bodies, &self.world.colliders, &self.entries);
+        self.overlaps.retain(|a, b| {
+            let (Some(ea), Some(eb)) = (entries.get(&a), entries.get(&b)) else {
+                return false;
+            };
+            let pa = overlap::placed(bodies, colliders, ea.handle);
+            let pb = overlap::placed(bodies, colliders, eb.handle);
+            overlap::deepest(&pa, &pb) > overlap::SLOP
+        });
+    }
+
     fn apply_sleep_thresholds(&mut self, handle: RigidBodyHandle) {
         if let Some(body) = self.world.bodies.get_mut(handle) {
             let activation = body.activation_mut();
@@ -373,8 +450,16 @@ fn collider_mass(shape: Option<&SharedShape>, mass: f64) -> RapierMass {
     shape.mass_properties(density)
 }
 
-impl PhysicsBackend for RapierBackend {
-    fn add_static(&mut self, id: u32, mesh: &Mesh, pose: Pose) {
+impl RapierBackend {
+    /// A fixed body at `pose` with the shape `build` makes from the mesh in the body frame.
+    fn add_fixed(
+        &mut self,
+        id: u32,
+        mesh: &Mesh,
+        pose: Pose,
+        ground: bool,
+        build: impl FnOnce(&Mesh, DVec3) -> Option<(SharedShape, ShapeKind)>,
+    ) {
         self.remove(id);
         let offset = mesh
             .bounds()
@@ -384,7 +469,7 @@ impl PhysicsBackend for RapierBackend {
             .pose(shape::pose_in(pose.rotation, pose.apply(offset)))
             .user_data(u128::from(id));
         let handle = self.world.insert_body(body);
-        let shape = shape::static_shape(mesh, offset).map(|(s, kind)| {
+        let shape = build(mesh, offset).map(|(s, kind)| {
             let collider = self.collider(s);
             self.world.insert_collider(collider, Some(handle));
             kind
@@ -402,8 +487,22 @@ impl PhysicsBackend for RapierBackend {
                 awake_at: 0,
                 awake_for: 0.0,
                 debris: false,
+                ground,
             },
         );
+    }
+}
+
+impl PhysicsBackend for RapierBackend {
+    fn add_static(&mut self, id: u32, mesh: &Mesh, pose: Pose) {
+        self.add_fixed(id, mesh, pose, false, shape::static_shape);
+    }
+
+    fn add_ground(&mut self, id: u32, mesh: &Mesh, pose: Pose) {
+        let (up, thickness) = (self.up, positive_or(self.options.ground_thickness, 2.0));
+        self.add_fixed(id, mesh, pose, true, |mesh, offset| {
+            shape::ground_shape(mesh, offset, up, thickness)
+        });
     }
 
     fn add_dynamic(&mut self, body: DynamicBody<'_>) {
@@ -431,7 +530,12 @@ impl PhysicsBackend for RapierBackend {
         let handle = self.world.insert_body(rigid);
         self.apply_sleep_thresholds(handle);
         let shape = built.map(|(s, kind)| {
-            let collider = self.collider(s);
+            let mut collider = self
+                .collider(s)
+                .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS);
+            if body.debris && !self.options.debris_collides_with_debris {
+                collider = collider.collision_groups(DEBRIS_GROUPS);
+            }
             self.world.insert_collider(collider, Some(handle));
             kind
         });
@@ -453,13 +557,30 @@ impl PhysicsBackend for RapierBackend {
                 awake_at: 0,
                 awake_for: 0.0,
                 debris: body.debris,
+                ground: false,
             },
         );
+        self.pending.push(body.id);
     }
 
     fn remove(&mut self, id: u32) {
         if let Some(entry) = self.entries.remove(&id) {
             self.world.remove_body(entry.handle);
+            self.overlaps.forget(id);
+            self.pending.retain(|&p| p != id);
+        }
+    }
+
+    fn set_pose(&mut self, id: u32, pose: Pose) {
+        if !(pose.rotation.is_finite() && pose.translation.is_finite()) {
+            return;
+        }
+        let Some(entry) = self.entries.get(&id) else {
+            return;
+        };
+        let at = shape::pose_in(pose.rotation, pose.apply(entry.offset));
+        if let Some(body) = self.world.bodies.get_mut(entry.handle) {
+            body.set_position(at, true);
         }
     }
 
@@ -484,12 +605,17 @@ impl PhysicsBackend for RapierBackend {
         let substeps = self.options.substeps.max(1);
         let dt_sub = dt / f64::from(substeps);
         self.world.integration_parameters.dt = dt_sub;
+        self.collect_overlaps();
         for _ in 0..substeps {
             self.adapt_prediction(dt_sub);
-            self.world.step();
+            let hooks = overlap::Filter {
+                overlaps: &self.overlaps,
+            };
+            self.world.step_with_events(&hooks, &());
             self.substeps += 1;
             self.settle(dt / f64::from(substeps));
         }
+        self.prune_overlaps();
         self.counters.steps += 1;
         #[cfg(not(target_arch = "wasm32"))]
         {

@@ -44,6 +44,7 @@
 
 mod backend;
 mod options;
+mod overlap;
 mod shape;
 
 pub use backend::{RapierBackend, RapierCounters, FALLBACK_DENSITY};

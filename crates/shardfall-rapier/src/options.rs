@@ -81,6 +81,20 @@ pub struct RapierOptions {
     /// so a pile with a few pieces that keep rocking or spinning still falls asleep. Debris in
     /// flight is not damped; non-debris bodies never get this. Default `3.0`.
     pub debris_settle_time: f64,
+    /// How far, in metres, a ground tile's solid reaches below its surface (see
+    /// [`shardfall::backend::PhysicsBackend::add_ground`]): each ground triangle becomes a
+    /// prism this deep, so a piece pushed into the terrain is pushed back up instead of
+    /// through. Default `2.0`; non-positive or non-finite means the default.
+    pub ground_thickness: f64,
+    /// Whether debris bodies ([`shardfall::backend::DynamicBody::debris`]: leaves, pieces
+    /// broken for the lifecycle budget) collide with each other. Default `false`: they
+    /// collide with the ground, static pieces and large pieces only, so a cloud of hundreds
+    /// of short-lived pieces costs about what its contacts with the world cost, not the
+    /// square of its size.
+    pub debris_collides_with_debris: bool,
+    /// Keep pairs whose colliders overlap when a body is added out of contact until they
+    /// come apart (see the crate docs). Default `true`.
+    pub ignore_initial_overlaps: bool,
 }
 
 impl Default for RapierOptions {
@@ -104,6 +118,9 @@ impl Default for RapierOptions {
             prediction_distance: 0.02,
             max_prediction_distance: 0.2,
             debris_settle_time: 3.0,
+            ground_thickness: 2.0,
+            debris_collides_with_debris: false,
+            ignore_initial_overlaps: true,
         }
     }
 }

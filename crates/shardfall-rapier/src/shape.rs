@@ -58,6 +58,8 @@ pub(crate) enum ShapeKind {
     TriMesh,
     /// The convex hull of a fixed body whose mesh is a closed convex solid.
     StaticHull,
+    /// A ground tile as a compound of prisms, one per triangle, reaching below it.
+    GroundPrisms,
 }
 
 /// The finite points of `mesh` in the body frame (minus `offset`).
@@ -101,6 +103,60 @@ pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<(SharedShape, S
     SharedShape::trimesh_with_flags(points, indices, flags)
         .ok()
         .map(|t| (t, ShapeKind::TriMesh))
+}
+
+/// The fixed-body shape of a ground tile in the body frame: solid below its surface.
+///
+/// A terrain tile is an open sheet. As a triangle mesh it is infinitely thin, and a piece
+/// pressed into it by the pile above (or landing fast) ends up with its centre behind a
+/// face, where the contact normal flips and the solver pushes it *down* through the sheet.
+/// Here each triangle becomes the convex prism it sweeps when pushed `thickness` metres
+/// down (against `up`; a steep triangle, a crater wall, is pushed back along its own
+/// normal instead). Neighbouring prisms share their side faces, so the union is a solid
+/// crust: whatever sinks into it is pushed back up. A closed convex tile keeps its hull.
+/// `None` when no triangle is usable.
+pub(crate) fn ground_shape(
+    mesh: &Mesh,
+    offset: DVec3,
+    up: DVec3,
+    thickness: f64,
+) -> Option<(SharedShape, ShapeKind)> {
+    if mesh.positions.iter().any(|p| !p.is_finite()) {
+        return None;
+    }
+    let points = local_points(mesh, offset);
+    let indices = valid_indices(mesh);
+    if indices.is_empty() {
+        return None;
+    }
+    if let Some(hull) = convex_solid(&points, &indices) {
+        return Some((hull, ShapeKind::StaticHull));
+    }
+    let up = vec_in(up);
+    let extent = mesh
+        .bounds()
+        .map_or(1.0, |(lo, hi)| (hi - lo).max_element().max(1e-3));
+    let min_area2 = (1e-9 * extent * extent).powi(2);
+    let parts: Vec<_> = indices
+        .iter()
+        .filter_map(|t| {
+            let [a, b, c] = t.map(|i| points[i as usize]);
+            let n = (b - a).cross(c - a);
+            if n.length_squared() <= min_area2 {
+                return None;
+            }
+            let n = n.normalize();
+            // Up-facing: straight down, so neighbours' prisms meet without gaps. Steep or
+            // facing down: into the ground behind the face.
+            let push = if n.dot(up) > 0.25 { -up } else { -n } * thickness;
+            let prism = [a, b, c, a + push, b + push, c + push];
+            SharedShape::convex_hull(&prism).map(|hull| (RapierPose::IDENTITY, hull))
+        })
+        .collect();
+    if parts.is_empty() {
+        return None;
+    }
+    Some((SharedShape::compound(parts), ShapeKind::GroundPrisms))
 }
 
 /// The convex hull of a closed mesh whose enclosed volume is (within 0.1 %) its hull's:

@@ -314,6 +314,78 @@ fn the_large_piece_budget_is_never_exceeded() {
 }
 
 #[test]
+fn debris_is_capped_and_the_excess_goes_whole() {
+    // No room for debris: every large piece over the budget is removed, never broken.
+    let life = LifecycleOptions::default()
+        .with_small_volume(0.05)
+        .with_max_large(2)
+        .with_max_debris(0);
+    let (mut w, mut b) = world(
+        vec![tower()],
+        WorldOptions::default().with_lifecycle(life).with_seed(9),
+    );
+    w.blast(&Blast::new(DVec3::new(0.0, 15.0, 0.0), 5.0), &mut b)
+        .unwrap();
+    for _ in 0..30 {
+        let out = w.step(1.0 / 60.0, &mut b);
+        assert_eq!(out.broken, 0);
+        assert!(w.large_dynamic_count() <= 2);
+    }
+    assert!(w.pieces().all(|p| p.kind != PieceKind::Debris));
+    let events = w.drain_events();
+    assert!(!events.iter().any(|e| matches!(e, Event::Broken { .. })));
+    assert!(events.iter().any(|e| matches!(e, Event::Expired { .. })));
+
+    // Room for some: small pieces alive never pass the cap because of breaking.
+    let life = life.with_max_debris(40);
+    let (mut w, mut b) = world(
+        vec![tower()],
+        WorldOptions::default().with_lifecycle(life).with_seed(9),
+    );
+    w.blast(&Blast::new(DVec3::new(0.0, 15.0, 0.0), 5.0), &mut b)
+        .unwrap();
+    let debris = |w: &World| w.pieces().filter(|p| p.kind == PieceKind::Debris).count();
+    assert!(debris(&w) <= 40);
+    for _ in 0..30 {
+        w.step(1.0 / 60.0, &mut b);
+        assert!(debris(&w) <= 40, "{} debris", debris(&w));
+    }
+}
+
+#[test]
+fn pieces_thrown_off_the_world_are_removed() {
+    let life = LifecycleOptions::default().with_ttl(1000.0);
+    let (mut w, _) = world(vec![tower()], WorldOptions::default().with_lifecycle(life));
+    // A floor far below: pieces fall past the scene's lowest point (y = 0).
+    let mut b = BallisticBackend::new(DVec3::Y, -1000.0);
+    w.attach(&mut b);
+    let r = w
+        .blast(&Blast::new(DVec3::new(0.0, 15.0, 0.0), 5.0), &mut b)
+        .unwrap();
+    assert!(r.released_by_blast > 0);
+    // 50 m below y = 0: under 7 s for a piece thrown up at 20 m/s from 15 m.
+    for _ in 0..(10 * 60) {
+        w.step(1.0 / 60.0, &mut b);
+    }
+    let dynamic = w
+        .pieces()
+        .filter(|p| p.state == PieceState::Dynamic)
+        .count();
+    assert_eq!(dynamic, 0, "every falling piece went");
+    // With the lifecycle off, every piece stays.
+    let (mut w, _) = world(vec![tower()], keep_all());
+    let mut b = BallisticBackend::new(DVec3::Y, -1000.0);
+    w.attach(&mut b);
+    w.blast(&Blast::new(DVec3::new(0.0, 15.0, 0.0), 5.0), &mut b)
+        .unwrap();
+    let before = w.pieces().count();
+    for _ in 0..(10 * 60) {
+        w.step(1.0 / 60.0, &mut b);
+    }
+    assert_eq!(w.pieces().count(), before);
+}
+
+#[test]
 fn events_mirror_the_world() {
     let life = LifecycleOptions::default().with_ttl(0.25);
     let (mut w, mut b) = world(

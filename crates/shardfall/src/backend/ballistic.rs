@@ -130,6 +130,19 @@ impl PhysicsBackend for BallisticBackend {
         self.statics.remove(&id);
     }
 
+    fn set_pose(&mut self, id: u32, pose: Pose) {
+        if !(pose.rotation.is_finite() && pose.translation.is_finite()) {
+            return;
+        }
+        if let Some(b) = self.bodies.get_mut(&id) {
+            b.pose = pose;
+            b.asleep = false;
+            b.quiet = 0;
+        } else if let Some(s) = self.statics.get_mut(&id) {
+            *s = pose;
+        }
+    }
+
     fn apply_impulse(&mut self, id: u32, impulse: DVec3, _point: DVec3) {
         if let Some(b) = self.bodies.get_mut(&id) {
             b.velocity += impulse / b.mass;

@@ -97,7 +97,8 @@ pub struct DynamicBody<'a> {
     pub linear_velocity: DVec3,
     /// Angular velocity, rad/s.
     pub angular_velocity: DVec3,
-    /// Short-lived debris (leaves, small pieces): a backend may give it a cheaper collider.
+    /// Short-lived debris (leaves, pieces broken for the lifecycle budget): a backend may
+    /// give it a cheaper collider, or let debris pass through other debris.
     pub debris: bool,
 }
 
@@ -106,10 +107,20 @@ pub struct DynamicBody<'a> {
 pub trait PhysicsBackend {
     /// Adds a fixed body (ground, a static piece, an intact object) at `pose`.
     fn add_static(&mut self, id: u32, mesh: &Mesh, pose: Pose);
+    /// Adds a ground tile: a fixed body that is solid *below* its surface, so nothing
+    /// pressed into it ends up underneath. `mesh` is usually an open sheet (a terrain
+    /// tile, craters included) facing up. The default treats it as any fixed body.
+    fn add_ground(&mut self, id: u32, mesh: &Mesh, pose: Pose) {
+        self.add_static(id, mesh, pose);
+    }
     /// Adds a dynamic body.
     fn add_dynamic(&mut self, body: DynamicBody<'_>);
     /// Removes a body; unknown ids are ignored.
     fn remove(&mut self, id: u32);
+    /// Moves a body to `pose` at once (a teleport: velocities are kept, a dynamic body is
+    /// woken); unknown ids and non-finite poses are ignored. The runtime uses it to lift
+    /// pieces out of ground that a crater raised under them.
+    fn set_pose(&mut self, id: u32, pose: Pose);
     /// Adds an impulse (N·s) at a world point to a dynamic body, waking it.
     fn apply_impulse(&mut self, id: u32, impulse: DVec3, point: DVec3);
     /// Advances the simulation by `dt` seconds.

@@ -249,6 +249,7 @@ impl World {
         report.objects_hit = objects.len() + pieces_hit.len();
 
         // Ground: one crater over every tile.
+        let mut cratered = false;
         if objects
             .iter()
             .any(|&id| self.objects[id as usize].tile.is_some())
@@ -259,9 +260,10 @@ impl World {
                 for tile in outcome.tiles.iter().filter(|t| t.vertices_moved > 0) {
                     if let Some(o) = self.objects.iter().find(|o| o.tile == Some(tile.tile)) {
                         report.cratered += 1;
+                        cratered = true;
                         let mesh = ground.tiles()[tile.tile].mesh.clone();
                         backend.remove(o.id);
-                        backend.add_static(o.id, &mesh, Pose::IDENTITY);
+                        backend.add_ground(o.id, &mesh, Pose::IDENTITY);
                         self.events.push(Event::Cratered {
                             id: o.id,
                             source: o.object.name.clone(),
@@ -484,6 +486,9 @@ impl World {
             });
         }
         timings.support = ms(t);
+        if cratered {
+            self.lift_out_of_ground(blast, backend);
+        }
 
         let t = Instant::now();
         self.enforce_budget(backend);
@@ -709,6 +714,52 @@ impl World {
             }
         }
         counts
+    }
+
+    /// Lifts every dynamic piece that the crater's lip raised ground into (rubble lying
+    /// where the ground now bulges, pieces just cut from it) until none of its vertices is
+    /// below the ground: the rising ground carries them, instead of a physics engine
+    /// finding them deep inside a solid. Returns how many moved.
+    fn lift_out_of_ground(&self, blast: &Blast, backend: &mut dyn PhysicsBackend) -> usize {
+        /// Clearance left under a lifted piece, metres.
+        const CLEARANCE: f64 = 0.005;
+        let Some(ground) = &self.ground else {
+            return 0;
+        };
+        let up = self.up;
+        let reach = self.options.crater.profile.lip_radius(blast.radius);
+        let horizontal = |v: DVec3| v - up * v.dot(up);
+        let mut lifted = 0;
+        for p in self.pieces.values() {
+            if p.state != PieceState::Dynamic {
+                continue;
+            }
+            let Some(pose) = backend.pose(p.id) else {
+                continue;
+            };
+            let (lo, hi) = posed_bounds(p, pose);
+            if horizontal(blast.at.clamp(lo, hi) - blast.at).length() > reach {
+                continue;
+            }
+            let depth = p
+                .mesh
+                .positions
+                .iter()
+                .filter_map(|v| {
+                    let w = pose.apply(*v);
+                    ground.height_at(w).map(|h| h - w.dot(up))
+                })
+                .fold(0.0, f64::max);
+            if depth > 0.0 {
+                let moved = Pose {
+                    rotation: pose.rotation,
+                    translation: pose.translation + up * (depth + CLEARANCE),
+                };
+                backend.set_pose(p.id, moved);
+                lifted += 1;
+            }
+        }
+        lifted
     }
 
     /// True when the lowest vertex of `mesh` lies within `tol` of the ground under it.

@@ -34,11 +34,19 @@ impl World {
         let mut out = StepOutcome::default();
         if self.options.lifecycle.enabled {
             let now = self.time;
+            let up = self.up;
+            let floor = self.lowest.map(|h| h - self.options.lifecycle.fall_limit);
             let expired: Vec<u32> = self
                 .pieces
                 .values()
+                .filter(|p| p.state == PieceState::Dynamic)
                 .filter(|p| {
-                    p.state == PieceState::Dynamic && p.expires_at.is_some_and(|t| t <= now)
+                    p.expires_at.is_some_and(|t| t <= now)
+                        || floor.is_some_and(|floor| {
+                            backend
+                                .pose(p.id)
+                                .is_some_and(|pose| pose.apply(p.mass.centroid).dot(up) < floor)
+                        })
                 })
                 .map(|p| p.id)
                 .collect();
@@ -47,7 +55,9 @@ impl World {
                 self.events.push(Event::Expired { id, time: now });
                 out.expired += 1;
             }
-            out.broken = self.enforce_budget(backend);
+            let (broken, removed) = self.enforce_budget(backend);
+            out.broken = broken;
+            out.expired += removed;
         }
         for p in self
             .pieces
@@ -63,12 +73,13 @@ impl World {
     }
 
     /// Breaks the oldest large dynamic pieces over the budget into small, short-lived
-    /// ones; returns how many broke. A piece that cannot be cut is removed instead (the
-    /// budget holds whatever the geometry).
-    pub(super) fn enforce_budget(&mut self, backend: &mut dyn PhysicsBackend) -> usize {
+    /// ones, or removes them whole when their debris would pass
+    /// [`crate::lifecycle::LifecycleOptions::max_debris`] or they cannot be cut (the
+    /// budget holds whatever the geometry); returns how many broke and how many went.
+    pub(super) fn enforce_budget(&mut self, backend: &mut dyn PhysicsBackend) -> (usize, usize) {
         let life = self.options.lifecycle;
         if !life.enabled {
-            return 0;
+            return (0, 0);
         }
         let mut large: Vec<(f64, u32)> = self
             .pieces
@@ -77,8 +88,17 @@ impl World {
             .map(|p| (p.released_at.unwrap_or(0.0), p.id))
             .collect();
         if large.len() <= life.max_large {
-            return 0;
+            return (0, 0);
         }
+        let mut small = self
+            .pieces
+            .values()
+            .filter(|p| {
+                p.state == PieceState::Dynamic
+                    && (p.kind == PieceKind::Debris
+                        || (p.kind == PieceKind::Solid && !p.is_large(life.small_volume)))
+            })
+            .count();
         large.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let excess = large.len() - life.max_large;
         let pattern_ok = self
@@ -94,11 +114,17 @@ impl World {
             .ok();
         }
         let now = self.time;
-        let mut broken = 0;
+        let (mut broken, mut removed) = (0, 0);
         for &(_, id) in &large[..excess] {
             let Some(p) = self.pieces.get(&id) else {
                 continue;
             };
+            if small + life.break_cells > life.max_debris {
+                self.remove_piece(id, backend);
+                self.events.push(Event::Expired { id, time: now });
+                removed += 1;
+                continue;
+            }
             let pose = backend.pose(id).unwrap_or(Pose::IDENTITY);
             let velocity = backend.velocity(id).unwrap_or((DVec3::ZERO, DVec3::ZERO));
             let mesh = pose.mesh(&p.mesh);
@@ -123,12 +149,16 @@ impl World {
                 )
                 .ok()
             });
+            // A pattern cell can give more than one connected piece.
+            let set = set.filter(|s| small + s.set.fragments.len() <= life.max_debris);
             let parent = self.remove_piece(id, backend);
-            broken += 1;
             let (Some(set), Some(parent)) = (set, parent) else {
                 self.events.push(Event::Expired { id, time: now });
+                removed += 1;
                 continue;
             };
+            broken += 1;
+            small += set.set.fragments.len();
             let mut ids = Vec::with_capacity(set.set.fragments.len());
             for f in set.set.fragments {
                 let nid = self.allocate();
@@ -164,6 +194,6 @@ impl World {
                 time: now,
             });
         }
-        broken
+        (broken, removed)
     }
 }

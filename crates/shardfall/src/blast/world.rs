@@ -131,6 +131,8 @@ pub struct World {
     pub(super) time: f64,
     pub(super) blasts: u64,
     pub(super) break_pattern: Option<Pattern>,
+    /// The lowest point of the scene along `up` (`None` for an empty scene).
+    pub(super) lowest: Option<f64>,
 }
 
 impl World {
@@ -210,6 +212,20 @@ impl World {
             )?)
         };
         let next_id = objects.len() as u32;
+        let lowest = items
+            .iter()
+            .flat_map(|&(_, lo, hi)| {
+                (0..8).map(move |i| {
+                    DVec3::new(
+                        if i & 1 == 0 { lo.x } else { hi.x },
+                        if i & 2 == 0 { lo.y } else { hi.y },
+                        if i & 4 == 0 { lo.z } else { hi.z },
+                    )
+                })
+            })
+            .map(|c| c.dot(up))
+            .filter(|h| h.is_finite())
+            .reduce(f64::min);
         Ok(World {
             options,
             up,
@@ -225,6 +241,7 @@ impl World {
             time: 0.0,
             blasts: 0,
             break_pattern: None,
+            lowest,
         })
     }
 
@@ -255,7 +272,9 @@ impl World {
     /// backend as fixed bodies, and every dynamic piece as a body at its rest pose.
     pub fn attach(&self, backend: &mut dyn PhysicsBackend) {
         for o in &self.objects {
-            if o.intact {
+            if o.tile.is_some() {
+                backend.add_ground(o.id, &self.object_mesh(o), Pose::IDENTITY);
+            } else if o.intact {
                 backend.add_static(o.id, &self.object_mesh(o), Pose::IDENTITY);
             }
         }

@@ -9,9 +9,20 @@
 //! - Leaves expire [`LifecycleOptions::leaf_ttl`] seconds after their release.
 //! - The other dynamic pieces are *large*. When there are more than
 //!   [`LifecycleOptions::max_large`], the excess, oldest release first, breaks into
-//!   small pieces (a concrete pattern of [`LifecycleOptions::break_cells`] cells placed
-//!   over the piece), which then expire like any small piece. The budget is enforced
-//!   after every blast and every step, so it is never exceeded between calls.
+//!   debris (a concrete pattern of [`LifecycleOptions::break_cells`] cells placed over the
+//!   piece), which expires like any small piece, as the paper's large fragments
+//!   "spontaneously break apart into small fragments". Debris is bounded too: a large piece
+//!   whose debris would take the small pieces alive (debris and small solids) past
+//!   [`LifecycleOptions::max_debris`] is removed whole instead. Without that bound a big
+//!   blast feeds the physics engine tens of thousands of bodies (25 Delft buildings make
+//!   about 2,000 fragments; breaking 1,800 of them into 24 cells each gave 12,000 bodies
+//!   and one-second frames). Both budgets are enforced after every blast and every step,
+//!   so they are never exceeded between calls.
+//! - Debris bodies are marked as such for the backend ([`crate::backend::DynamicBody`]):
+//!   `shardfall-rapier` lets them collide with everything but other debris.
+//! - A dynamic piece whose centre falls more than [`LifecycleOptions::fall_limit`] metres
+//!   below the scene's lowest point has left the world (thrown off the edge of the
+//!   terrain) and is removed.
 //! - Static pieces never expire: they are still part of a standing structure.
 //!
 //! Pieces at rest may sleep; sleeping is the physics backend's and costs nothing here.
@@ -33,8 +44,14 @@ pub struct LifecycleOptions {
     pub leaf_ttl: f64,
     /// Most large dynamic pieces at once (default 200).
     pub max_large: usize,
-    /// Cells of the pattern that breaks an excess large piece (default 24).
+    /// Cells of the pattern that breaks an excess large piece (default 8).
     pub break_cells: usize,
+    /// Most small dynamic pieces (debris and small solids) that breaking may lead to: past
+    /// it, an excess large piece is removed instead of broken (default 600).
+    pub max_debris: usize,
+    /// Metres below the scene's lowest point at which a falling piece is removed
+    /// (default 50).
+    pub fall_limit: f64,
 }
 
 impl Default for LifecycleOptions {
@@ -45,7 +62,9 @@ impl Default for LifecycleOptions {
             ttl: 4.0,
             leaf_ttl: 4.0,
             max_large: 200,
-            break_cells: 24,
+            break_cells: 8,
+            max_debris: 600,
+            fall_limit: 50.0,
         }
     }
 }
@@ -97,6 +116,13 @@ impl LifecycleOptions {
         self
     }
 
+    /// With this budget of small pieces that breaking may lead to.
+    #[must_use]
+    pub fn with_max_debris(mut self, n: usize) -> Self {
+        self.max_debris = n;
+        self
+    }
+
     /// With this budget of large dynamic pieces.
     #[must_use]
     pub fn with_max_large(mut self, n: usize) -> Self {
@@ -105,7 +131,7 @@ impl LifecycleOptions {
     }
 
     /// Checks the ranges: volumes and times finite and ≥ 0 (times ≤ one day), break
-    /// cells in 2..=1024, the budget at most 1,000,000.
+    /// cells in 2..=1024, the budgets at most 1,000,000.
     ///
     /// # Errors
     /// [`LifecycleError::OutOfRange`] naming the first bad field.
@@ -128,6 +154,12 @@ impl LifecycleOptions {
             small.is_finite() && small >= 0.0,
             "finite, >= 0",
         )?;
+        check(
+            "fall_limit",
+            self.fall_limit,
+            self.fall_limit.is_finite() && self.fall_limit >= 0.0,
+            "finite, >= 0",
+        )?;
         for (field, t) in [("ttl", self.ttl), ("leaf_ttl", self.leaf_ttl)] {
             check(
                 field,
@@ -140,6 +172,12 @@ impl LifecycleOptions {
             "max_large",
             self.max_large as f64,
             self.max_large <= 1_000_000,
+            "at most 1000000",
+        )?;
+        check(
+            "max_debris",
+            self.max_debris as f64,
+            self.max_debris <= 1_000_000,
             "at most 1000000",
         )?;
         check(

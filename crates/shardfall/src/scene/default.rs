@@ -221,7 +221,7 @@ pub fn default_blasts(options: &DefaultSceneOptions) -> Vec<ScenarioBlast> {
             1.5,
             [tower_centre.0, tower.size.y / 2.0, tower_centre.1],
             7.0,
-            1.5,
+            4.0,
         ),
         blast(3.0, [oak_1.0, 0.8, oak_1.1], 1.5, 1.0),
         blast(
