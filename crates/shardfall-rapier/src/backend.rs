@@ -32,6 +32,10 @@ const CALM_THRESHOLD: f64 = 1.0e3;
 /// awake for [`RapierOptions::debris_settle_time`] (see `RapierBackend::settle`).
 const DEADLINE_REACH_FACTOR: f64 = 10.0;
 
+/// Speed, m/s (farthest point), under which a large piece awake past
+/// [`RapierOptions::settle_time`] counts as creeping and is settled like late debris.
+const CREEP_SPEED: f64 = 0.5;
+
 /// Linear and angular damping, 1/s, of a debris body past its settle time that touches
 /// something (see `RapierBackend::settle`): it stops its rocking within a few steps.
 const SETTLE_DAMPING: f64 = 20.0;
@@ -272,7 +276,9 @@ impl RapierBackend {
     /// per-step threshold is lifted for it until it leaves that neighbourhood. A debris body
     /// awake for [`RapierOptions::debris_settle_time`] may wander ten times as far, and while
     /// it touches anything it is damped ([`SETTLE_DAMPING`]), so pieces that keep rocking or
-    /// spinning in a pile come to rest too; debris in flight is never damped.
+    /// spinning in a pile come to rest too; debris in flight is never damped. A large piece
+    /// awake for [`RapierOptions::settle_time`] gets the same once it only creeps (slower
+    /// than [`CREEP_SPEED`]).
     fn settle(&mut self, dt: f64) {
         let linear = self.options.sleep_linear_threshold;
         let time = self.options.time_until_sleep;
@@ -280,7 +286,8 @@ impl RapierBackend {
             return;
         }
         let reach = linear * time;
-        let deadline = self.options.debris_settle_time;
+        let debris_deadline = self.options.debris_settle_time;
+        let large_deadline = self.options.settle_time;
         let now = self.substeps;
         let active: Vec<_> = self.world.islands.active_bodies().collect();
         for handle in active {
@@ -298,7 +305,17 @@ impl RapierBackend {
                 entry.awake_for = 0.0;
             }
             entry.awake_for += dt;
-            let reach = if entry.debris && entry.awake_for >= deadline {
+            let deadline = if entry.debris {
+                debris_deadline
+            } else {
+                large_deadline
+            };
+            let late = entry.awake_for >= deadline;
+            // Past its deadline a large piece still moving at speed (sliding off a pile,
+            // rolling down a slope) is left alone; one that only creeps is settled.
+            let creeping = entry.debris
+                || body.linvel().length() + body.angvel().length() * entry.radius < CREEP_SPEED;
+            let reach = if late && creeping {
                 reach * DEADLINE_REACH_FACTOR
             } else {
                 reach
@@ -322,7 +339,7 @@ impl RapierBackend {
             let threshold = if in_place { CALM_THRESHOLD } else { linear };
             // Past its settle time, a debris body resting on something (not one in flight) is
             // damped still.
-            let settling = entry.debris && entry.awake_for >= deadline && {
+            let settling = late && creeping && {
                 let narrow_phase = &self.world.narrow_phase;
                 body.colliders().iter().any(|&c| {
                     narrow_phase

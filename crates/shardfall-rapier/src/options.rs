@@ -81,6 +81,11 @@ pub struct RapierOptions {
     /// so a pile with a few pieces that keep rocking or spinning still falls asleep. Debris in
     /// flight is not damped; non-debris bodies never get this. Default `3.0`.
     pub debris_settle_time: f64,
+    /// The same for the other (large) pieces, seconds: one awake this long that only
+    /// creeps (farthest point slower than 0.5 m/s; a solver's creep in a pile of fracture
+    /// pieces, a few centimetres a second for ever) is settled like late debris; one still
+    /// sliding or rolling faster is left alone. Default `6.0`.
+    pub settle_time: f64,
     /// How far, in metres, a ground tile's solid reaches below its surface (see
     /// [`shardfall::backend::PhysicsBackend::add_ground`]): each ground triangle becomes a
     /// prism this deep, so a piece pushed into the terrain is pushed back up instead of
@@ -118,6 +123,7 @@ impl Default for RapierOptions {
             prediction_distance: 0.02,
             max_prediction_distance: 0.2,
             debris_settle_time: 3.0,
+            settle_time: 6.0,
             ground_thickness: 2.0,
             debris_collides_with_debris: false,
             ignore_initial_overlaps: true,

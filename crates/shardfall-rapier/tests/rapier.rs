@@ -15,7 +15,11 @@
 //! `removed_bodies_are_gone`, `concave_piece_gets_decomposition`, `same_calls_same_poses`,
 //! `fractured_box_settles_on_ground`, `far_from_origin_rests_like_near`,
 //! `fractured_pile_falls_asleep` (≥ 90 % of a fractured box's pieces asleep after 6 s),
-//! `box_dropped_from_5_m_never_sinks` (checked every step).
+//! `box_dropped_from_5_m_never_sinks` (checked every step),
+//! `heavy_stack_on_a_ground_sheet_never_sinks_through` (an open sheet added as ground),
+//! `debris_passes_through_debris_but_not_the_ground`,
+//! `hulls_overlapping_when_made_separate_instead_of_exploding` (a U and the block in its
+//! hollow stay put with the overlap filter, are pushed apart without it).
 
 use glam::{DMat3, DQuat, DVec3};
 use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
@@ -494,4 +498,130 @@ fn box_dropped_from_5_m_never_sinks() {
     let low = lowest(&physics, 1, &cube);
     assert!((-0.01..0.03).contains(&low), "rests on the ground: {low}");
     assert!(physics.is_sleeping(1));
+}
+
+/// An open ground sheet: a `n × n` grid of quads over `size` metres at y = 0, facing up.
+fn ground_sheet(size: f64, n: u32) -> Mesh {
+    let mut positions = Vec::new();
+    let step = size / f64::from(n);
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(DVec3::new(
+                -size / 2.0 + step * f64::from(i),
+                0.0,
+                -size / 2.0 + step * f64::from(j),
+            ));
+        }
+    }
+    let mut indices = Vec::new();
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            indices.push([at(i, j), at(i, j + 1), at(i + 1, j)]);
+            indices.push([at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)]);
+        }
+    }
+    Mesh::new(positions, indices)
+}
+
+#[test]
+fn heavy_stack_on_a_ground_sheet_never_sinks_through() {
+    // An open sheet added as ground (prisms below the surface) holds a falling steel stack.
+    // (A plain triangle-mesh sheet holds this one too; what it does not hold is a pile of
+    // fracture hulls: `tests/scene.rs` sank pieces 1.8 m and 52 m through one.)
+    let mut physics = RapierBackend::default();
+    physics.add_ground(0, &ground_sheet(20.0, 10), Pose::IDENTITY);
+    let cubes: Vec<Mesh> = (0..6)
+        .map(|i| {
+            cuboid(DVec3::splat(0.5)).translated(DVec3::new(0.0, 0.5 + 1.2 * f64::from(i), 0.0))
+        })
+        .collect();
+    for (i, cube) in cubes.iter().enumerate() {
+        // Dense as steel: 7.8 t per cube.
+        let mass = MassProperties::of_mesh(cube, 7800.0);
+        physics.add_dynamic(DynamicBody {
+            id: i as u32 + 1,
+            mesh: cube,
+            mass: mass.mass,
+            centre_of_mass: mass.centroid,
+            inertia: mass.inertia,
+            pose: Pose::IDENTITY,
+            linear_velocity: DVec3::new(0.0, -8.0, 0.0),
+            angular_velocity: DVec3::ZERO,
+            debris: false,
+        });
+    }
+    for step in 0..300 {
+        physics.step(DT);
+        let low = lowest(&physics, 1, &cubes[0]);
+        assert!(
+            low > -0.1,
+            "step {step}: the bottom cube is {low} m into the ground"
+        );
+    }
+    let low = lowest(&physics, 1, &cubes[0]);
+    assert!((-0.03..0.05).contains(&low), "rests on the sheet: {low}");
+}
+
+#[test]
+fn debris_passes_through_debris_but_not_the_ground() {
+    let mut physics = RapierBackend::default();
+    physics.add_static(0, &ground_at(DVec3::ZERO), Pose::IDENTITY);
+    let low_box = cuboid(DVec3::splat(0.25)).translated(DVec3::new(0.0, 0.25, 0.0));
+    let high_box = cuboid(DVec3::splat(0.25)).translated(DVec3::new(0.0, 1.5, 0.0));
+    add_piece(&mut physics, 1, &low_box, Pose::IDENTITY, true);
+    add_piece(&mut physics, 2, &high_box, Pose::IDENTITY, true);
+    for _ in 0..120 {
+        physics.step(DT);
+    }
+    // Both on the ground, one through the other.
+    assert!(lowest(&physics, 1, &low_box).abs() < 0.03);
+    assert!(lowest(&physics, 2, &high_box).abs() < 0.03);
+    // Not debris: the upper box lands on the lower one.
+    let mut physics = RapierBackend::default();
+    physics.add_static(0, &ground_at(DVec3::ZERO), Pose::IDENTITY);
+    add_piece(&mut physics, 1, &low_box, Pose::IDENTITY, false);
+    add_piece(&mut physics, 2, &high_box, Pose::IDENTITY, true);
+    for _ in 0..120 {
+        physics.step(DT);
+    }
+    let top = lowest(&physics, 2, &high_box);
+    assert!(
+        (0.47..0.53).contains(&top),
+        "debris rests on a large piece: {top}"
+    );
+}
+
+#[test]
+fn hulls_overlapping_when_made_separate_instead_of_exploding() {
+    // A U-shaped piece and a block in its hollow: the U's hull swallows the block.
+    let a = union_of_disjoint(&[
+        box_at(DVec3::new(0.0, 0.0, 0.0), DVec3::new(3.0, 0.5, 1.0)),
+        box_at(DVec3::new(0.0, 0.5, 0.0), DVec3::new(0.5, 2.0, 1.0)),
+        box_at(DVec3::new(2.5, 0.5, 0.0), DVec3::new(3.0, 2.0, 1.0)),
+    ]);
+    let b = box_at(DVec3::new(0.75, 0.75, 0.0), DVec3::new(2.25, 1.75, 1.0));
+    let run = |ignore: bool| {
+        let mut options = no_gravity();
+        options.ignore_initial_overlaps = ignore;
+        options.decomposition = false;
+        let mut physics = RapierBackend::new(options);
+        add_piece(&mut physics, 1, &a, Pose::IDENTITY, false);
+        add_piece(&mut physics, 2, &b, Pose::IDENTITY, false);
+        physics.step(DT);
+        let pairs = physics.counters().overlapping_pairs;
+        for _ in 0..30 {
+            physics.step(DT);
+        }
+        (pairs, speed(&physics, 1).max(speed(&physics, 2)))
+    };
+    let (pairs, fastest) = run(true);
+    assert_eq!(pairs, 1, "the interlocked hulls are one ignored pair");
+    assert!(fastest < 1e-6, "left alone they stay put: {fastest} m/s");
+    let (pairs, fastest) = run(false);
+    assert_eq!(pairs, 0);
+    assert!(
+        fastest > 0.1,
+        "without it the solver pushes them apart: {fastest} m/s"
+    );
 }

@@ -1,6 +1,7 @@
 //! The blast runtime on Rapier, on the built-in scene: what the demo does, checked.
 //!
-//! - no dynamic piece sinks into the terrain: in every frame each vertex is at most
+//! - no dynamic piece sinks into the terrain (with the ground as a plain triangle mesh,
+//!   pieces pressed into it by the pile ended 1.8 m and 52 m below it): in every frame each vertex is at most
 //!   [`LANDING_TOLERANCE`] below `World::ground_height_at` (a heavy piece landing fast), and
 //!   at the end, the pieces at rest, at most [`REST_TOLERANCE`];
 //! - pieces released by support fall (their height drops) and come to rest above the ground;
