@@ -119,13 +119,16 @@ fn run(scene: Scene, blasts: &[(usize, Blast)], lifecycle: LifecycleOptions, lab
         run.peak_dynamic = run.peak_dynamic.max(dynamic(&run.world));
         if frame % 60 == 59 {
             eprintln!(
-                "  {label}: {:>4.1} s, {} dynamic, {} awake, last frame {:.2} ms (Rapier {:.2} ms), {} bodies",
+                "  {label}: {:>4.1} s, {} dynamic, {} awake, last frame {:.2} ms (Rapier {:.2} ms), {} bodies, {} frozen ({} freezes, {} thaws)",
                 (frame + 1) as f64 * dt,
                 dynamic(&run.world),
                 run.backend.counters().awake_bodies,
                 run.frames[frame],
                 run.backend.counters().last_step.as_secs_f64() * 1e3,
                 run.backend.counters().bodies,
+                run.backend.counters().frozen_bodies,
+                run.backend.counters().freezes,
+                run.backend.counters().thaws,
             );
         }
     }

@@ -5,12 +5,12 @@ use std::time::Duration;
 
 use glam::{DMat3, DVec3};
 use rapier3d_f64::math::Vector;
-use rapier3d_f64::parry::bounding_volume::BoundingVolume;
+use rapier3d_f64::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d_f64::parry::mass_properties::MassProperties as RapierMass;
 use rapier3d_f64::parry::shape::SharedShape;
 use rapier3d_f64::prelude::{
     ActiveHooks, ColliderBuilder, Group, InteractionGroups, InteractionTestMode, PhysicsWorld,
-    Pose as RapierPose, RigidBodyBuilder, RigidBodyHandle,
+    Pose as RapierPose, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
 };
 use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
 use shardfall::mesh::Mesh;
@@ -35,6 +35,14 @@ const DEADLINE_REACH_FACTOR: f64 = 10.0;
 /// Speed, m/s (farthest point), under which a large piece awake past
 /// [`RapierOptions::settle_time`] counts as creeping and is settled like late debris.
 const CREEP_SPEED: f64 = 0.5;
+
+/// How far, in metres (farthest point, rotation included), a body may move and still count
+/// as still for [`RapierOptions::freeze_after`]: the creep and jitter of a piece in a pile
+/// (centimetres a second, back and forth) is still; a piece sliding or rolling away is not.
+const FREEZE_REACH: f64 = 0.1;
+
+/// Speed, m/s, above which a body touching a frozen one thaws it (an impact).
+const THAW_SPEED: f64 = 2.0;
 
 /// Linear and angular damping, 1/s, of a debris body past its settle time that touches
 /// something (see `RapierBackend::settle`): it stops its rocking within a few steps.
@@ -75,6 +83,12 @@ pub struct RapierCounters {
     /// Pairs of bodies kept out of contact because their colliders overlapped when they
     /// were made (hulls of pieces that shared faces), until they come apart.
     pub overlapping_pairs: usize,
+    /// Dynamic bodies at rest that are fixed until something disturbs them (live count).
+    pub frozen_bodies: usize,
+    /// Times a body was frozen, and thawed, so far.
+    pub freezes: u64,
+    /// See [`Self::freezes`].
+    pub thaws: u64,
     /// Calls to [`PhysicsBackend::step`] so far.
     pub steps: u64,
     /// Wall-clock time of the last [`PhysicsBackend::step`] call (zero on targets without
@@ -103,6 +117,11 @@ struct Entry {
     debris: bool,
     /// A ground tile (never kept out of contact, see [`crate::overlap`]).
     ground: bool,
+    /// A dynamic piece at rest turned into a fixed body (see `RapierBackend::freeze`): its
+    /// bounds then.
+    frozen: Option<Aabb>,
+    /// Where the body was when it last moved [`FREEZE_REACH`] away, and the seconds since.
+    still: Option<(RapierPose, f64)>,
     /// Value of `RapierBackend::substeps` when the body was last seen awake.
     awake_at: u64,
 }
@@ -195,7 +214,12 @@ impl RapierBackend {
         let mut c = self.counters;
         c.bodies = self.world.bodies.len();
         c.colliders = self.world.colliders.len();
-        c.awake_bodies = self.world.islands.num_active_bodies();
+        c.awake_bodies = self
+            .world
+            .islands
+            .active_bodies()
+            .filter(|&h| self.world.bodies.get(h).is_some_and(|b| b.is_dynamic()))
+            .count();
         c.overlapping_pairs = self.overlaps.len();
         c.dynamic_bodies = 0;
         c.hulls = 0;
@@ -203,8 +227,10 @@ impl RapierBackend {
         c.box_fallbacks = 0;
         c.without_collider = 0;
         c.mass_fallbacks = 0;
+        c.frozen_bodies = 0;
         for e in self.entries.values() {
             c.dynamic_bodies += usize::from(e.dynamic);
+            c.frozen_bodies += usize::from(e.frozen.is_some());
             c.mass_fallbacks += usize::from(e.mass_fallback);
             match e.shape {
                 Some(ShapeKind::Hull) => c.hulls += 1,
@@ -286,6 +312,14 @@ impl RapierBackend {
             return;
         }
         let reach = linear * time;
+        let freeze_after = if self.options.freeze_after.is_finite() {
+            self.options.freeze_after
+        } else {
+            0.0
+        };
+        let frozen_any = self.entries.values().any(|e| e.frozen.is_some());
+        let mut to_freeze = Vec::new();
+        let mut to_thaw = Vec::new();
         let debris_deadline = self.options.debris_settle_time;
         let large_deadline = self.options.settle_time;
         let now = self.substeps;
@@ -335,6 +369,40 @@ impl RapierBackend {
             };
             entry.anchor = Some((anchor, since));
             entry.awake_at = now;
+            entry.still = match entry.still {
+                Some((at, for_s))
+                    if (position.translation - at.translation).length()
+                        + position.rotation.angle_between(at.rotation) * entry.radius
+                        <= FREEZE_REACH =>
+                {
+                    Some((at, for_s + dt))
+                }
+                _ => Some((position, 0.0)),
+            };
+            let still_for = entry.still.map_or(0.0, |(_, t)| t);
+            if freeze_after > 0.0 && still_for >= freeze_after {
+                to_freeze.push(id);
+                continue;
+            }
+            let fast = body.linvel().length() > THAW_SPEED;
+            if fast && frozen_any {
+                let narrow_phase = &self.world.narrow_phase;
+                for &c in body.colliders() {
+                    for pair in narrow_phase.contact_pairs_with(c) {
+                        if !pair.has_any_active_contact() {
+                            continue;
+                        }
+                        let other = if pair.collider1 == c {
+                            pair.collider2
+                        } else {
+                            pair.collider1
+                        };
+                        if let Some(h) = self.world.colliders.get(other).and_then(|c| c.parent()) {
+                            to_thaw.push(h);
+                        }
+                    }
+                }
+            }
             let in_place = since >= time;
             let threshold = if in_place { CALM_THRESHOLD } else { linear };
             // Past its settle time, a debris body resting on something (not one in flight) is
@@ -360,6 +428,81 @@ impl RapierBackend {
                     body.set_angular_damping(damping);
                 }
             }
+        }
+        for id in to_freeze {
+            self.freeze(id);
+        }
+        for handle in to_thaw {
+            if let Ok(id) = self
+                .world
+                .bodies
+                .get(handle)
+                .map_or(Err(()), |b| u32::try_from(b.user_data).map_err(|_| ()))
+            {
+                self.thaw(id);
+            }
+        }
+    }
+
+    /// Turns a dynamic body that has been still (within [`FREEZE_REACH`] of one spot) for
+    /// [`RapierOptions::freeze_after`]
+    /// into a fixed one: it costs nothing until something disturbs it ([`Self::thaw`]).
+    /// Rapier sleeps whole islands only, and in a pile of fracture pieces some body of the
+    /// island always jitters, so without this the rubble of 25 buildings stayed awake.
+    fn freeze(&mut self, id: u32) {
+        let Some(entry) = self.entries.get_mut(&id) else {
+            return;
+        };
+        let aabb = overlap::body_aabb(&self.world.bodies, &self.world.colliders, entry.handle);
+        if let (Some(body), Some(aabb)) = (self.world.bodies.get_mut(entry.handle), aabb) {
+            body.set_linear_damping(0.0);
+            body.set_angular_damping(0.0);
+            body.set_body_type(RigidBodyType::Fixed, false);
+            self.counters.freezes += 1;
+            entry.frozen = Some(aabb);
+            entry.anchor = None;
+            entry.awake_for = 0.0;
+            entry.still = None;
+        }
+    }
+
+    /// Makes a frozen body dynamic again, at rest; a no-op for others.
+    fn thaw(&mut self, id: u32) {
+        let Some(entry) = self.entries.get_mut(&id).filter(|e| e.frozen.is_some()) else {
+            return;
+        };
+        entry.frozen = None;
+        self.counters.thaws += 1;
+        entry.anchor = None;
+        entry.awake_for = 0.0;
+        entry.still = None;
+        if let Some(body) = self.world.bodies.get_mut(entry.handle) {
+            body.set_body_type(RigidBodyType::Dynamic, true);
+            body.set_linvel(Vector::ZERO, true);
+            body.set_angvel(Vector::ZERO, true);
+        }
+    }
+
+    /// Thaws the frozen bodies whose bounds come within 5 cm of `handle`'s (it is about to
+    /// go or move: what rests on it must be free to fall).
+    fn thaw_around(&mut self, handle: RigidBodyHandle) {
+        if !self.entries.values().any(|e| e.frozen.is_some()) {
+            return;
+        }
+        let (bodies, colliders) = (&self.world.bodies, &self.world.colliders);
+        let Some(aabb) = overlap::body_aabb(bodies, colliders, handle) else {
+            return;
+        };
+        let aabb = aabb.loosened(0.05);
+        let near: Vec<u32> = self
+            .entries
+            .iter()
+            .filter(|(_, e)| e.handle != handle)
+            .filter(|(_, e)| e.frozen.is_some_and(|b| b.intersects(&aabb)))
+            .map(|(&id, _)| id)
+            .collect();
+        for id in near {
+            self.thaw(id);
         }
     }
 
@@ -505,6 +648,8 @@ impl RapierBackend {
                 awake_for: 0.0,
                 debris: false,
                 ground,
+                frozen: None,
+                still: None,
             },
         );
     }
@@ -575,12 +720,17 @@ impl PhysicsBackend for RapierBackend {
                 awake_for: 0.0,
                 debris: body.debris,
                 ground: false,
+                frozen: None,
+                still: None,
             },
         );
         self.pending.push(body.id);
     }
 
     fn remove(&mut self, id: u32) {
+        if let Some(handle) = self.entries.get(&id).map(|e| e.handle) {
+            self.thaw_around(handle);
+        }
         if let Some(entry) = self.entries.remove(&id) {
             self.world.remove_body(entry.handle);
             self.overlaps.forget(id);
@@ -592,6 +742,10 @@ impl PhysicsBackend for RapierBackend {
         if !(pose.rotation.is_finite() && pose.translation.is_finite()) {
             return;
         }
+        if let Some(handle) = self.entries.get(&id).map(|e| e.handle) {
+            self.thaw_around(handle);
+        }
+        self.thaw(id);
         let Some(entry) = self.entries.get(&id) else {
             return;
         };
@@ -605,7 +759,11 @@ impl PhysicsBackend for RapierBackend {
         if !(impulse.is_finite() && point.is_finite()) {
             return;
         }
-        let Some(entry) = self.entries.get(&id).filter(|e| e.dynamic) else {
+        if !self.entries.get(&id).is_some_and(|e| e.dynamic) {
+            return;
+        }
+        self.thaw(id);
+        let Some(entry) = self.entries.get(&id) else {
             return;
         };
         if let Some(body) = self.world.bodies.get_mut(entry.handle) {
@@ -662,7 +820,13 @@ impl PhysicsBackend for RapierBackend {
         self.entries
             .get(&id)
             .filter(|e| e.dynamic)
-            .and_then(|e| self.world.bodies.get(e.handle))
-            .is_some_and(|b| b.is_sleeping())
+            .is_some_and(|e| {
+                e.frozen.is_some()
+                    || self
+                        .world
+                        .bodies
+                        .get(e.handle)
+                        .is_some_and(|b| b.is_sleeping())
+            })
     }
 }

@@ -86,6 +86,13 @@ pub struct RapierOptions {
     /// pieces, a few centimetres a second for ever) is settled like late debris; one still
     /// sliding or rolling faster is left alone. Default `6.0`.
     pub settle_time: f64,
+    /// Seconds a dynamic body must stay still (no point of it more than 10 cm from where it
+    /// was) before it is frozen: made a fixed body until a
+    /// blast pushes it, it is moved, a body near it is removed or moved, or a body touching
+    /// it moves faster than 2 m/s (an impact). It still reads as a dynamic body asleep. Rapier sleeps
+    /// whole islands, and a pile of fracture pieces always has a body that jitters, so
+    /// piles otherwise stay awake. Default `2.0`; `0` turns freezing off.
+    pub freeze_after: f64,
     /// How far, in metres, a ground tile's solid reaches below its surface (see
     /// [`shardfall::backend::PhysicsBackend::add_ground`]): each ground triangle becomes a
     /// prism this deep, so a piece pushed into the terrain is pushed back up instead of
@@ -124,6 +131,7 @@ impl Default for RapierOptions {
             max_prediction_distance: 0.2,
             debris_settle_time: 3.0,
             settle_time: 6.0,
+            freeze_after: 2.0,
             ground_thickness: 2.0,
             debris_collides_with_debris: false,
             ignore_initial_overlaps: true,

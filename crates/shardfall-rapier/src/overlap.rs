@@ -80,7 +80,9 @@ impl PhysicsHooks for Filter<'_> {
 }
 
 /// How deep two placed shapes penetrate (positive), `None` when apart or when Parry has
-/// no contact query for the pair (two composite shapes).
+/// no query for the pair (two composite shapes). Parry's contact query can give up on a
+/// deep penetration of two convex shapes (its EPA does not converge); an intersection test
+/// then says whether they overlap, and an overlap of unknown depth counts as deep.
 pub(crate) fn penetration(
     pos1: &RapierPose,
     shape1: &dyn Shape,
@@ -89,7 +91,11 @@ pub(crate) fn penetration(
 ) -> Option<f64> {
     match query::contact(pos1, shape1, pos2, shape2, 0.0) {
         Ok(Some(c)) if c.dist < 0.0 => Some(-c.dist),
-        _ => None,
+        Ok(Some(_)) => None,
+        _ => query::intersection_test(pos1, shape1, pos2, shape2)
+            .ok()
+            .filter(|i| i.intersecting)
+            .map(|_| f64::INFINITY),
     }
 }
 

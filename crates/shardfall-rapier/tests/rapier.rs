@@ -19,7 +19,8 @@
 //! `heavy_stack_on_a_ground_sheet_never_sinks_through` (an open sheet added as ground),
 //! `debris_passes_through_debris_but_not_the_ground`,
 //! `hulls_overlapping_when_made_separate_instead_of_exploding` (a U and the block in its
-//! hollow stay put with the overlap filter, are pushed apart without it).
+//! hollow stay put with the overlap filter, are pushed apart without it),
+//! `resting_pieces_freeze_and_thaw_when_disturbed`.
 
 use glam::{DMat3, DQuat, DVec3};
 use shardfall::backend::{DynamicBody, PhysicsBackend, Pose};
@@ -624,4 +625,45 @@ fn hulls_overlapping_when_made_separate_instead_of_exploding() {
         fastest > 0.1,
         "without it the solver pushes them apart: {fastest} m/s"
     );
+}
+
+#[test]
+fn resting_pieces_freeze_and_thaw_when_disturbed() {
+    // Rapier's own sleep held off (100 s), so only freezing can stop them; the same 5 cm
+    // neighbourhood as the defaults (0.0005 m/s × 100 s).
+    let mut options = RapierOptions::default();
+    options.time_until_sleep = 100.0;
+    options.sleep_linear_threshold = 0.0005;
+    options.freeze_after = 1.0;
+    let mut physics = RapierBackend::new(options);
+    physics.add_static(0, &ground_at(DVec3::ZERO), Pose::IDENTITY);
+    let lower = cuboid(DVec3::splat(0.5)).translated(DVec3::new(0.0, 0.5, 0.0));
+    let upper = cuboid(DVec3::splat(0.5)).translated(DVec3::new(0.0, 1.5, 0.0));
+    let aside = cuboid(DVec3::splat(0.5)).translated(DVec3::new(5.0, 0.5, 0.0));
+    add_piece(&mut physics, 1, &lower, Pose::IDENTITY, false);
+    add_piece(&mut physics, 2, &upper, Pose::IDENTITY, false);
+    add_piece(&mut physics, 3, &aside, Pose::IDENTITY, false);
+    for _ in 0..120 {
+        physics.step(DT);
+    }
+    assert_eq!(
+        physics.counters().frozen_bodies,
+        3,
+        "{:?}",
+        physics.counters()
+    );
+    assert!((1..=3).all(|id| physics.is_sleeping(id)));
+    assert_eq!(physics.counters().awake_bodies, 0);
+    // Taking the lower box away thaws the one resting on it: it falls to the ground.
+    physics.remove(1);
+    for _ in 0..90 {
+        physics.step(DT);
+    }
+    let low = lowest(&physics, 2, &upper);
+    assert!(low.abs() < 0.03, "the upper box fell to the ground: {low}");
+    // The box aside stayed frozen; an impulse thaws and moves it.
+    assert!(physics.is_sleeping(3));
+    physics.apply_impulse(3, DVec3::new(0.0, 0.0, 2000.0), DVec3::new(5.0, 0.5, 0.0));
+    physics.step(DT);
+    assert!(speed(&physics, 3) > 0.5, "{}", speed(&physics, 3));
 }

@@ -336,7 +336,7 @@ fn debris_is_capped_and_the_excess_goes_whole() {
     assert!(!events.iter().any(|e| matches!(e, Event::Broken { .. })));
     assert!(events.iter().any(|e| matches!(e, Event::Expired { .. })));
 
-    // Room for some: small pieces alive never pass the cap because of breaking.
+    // Room for some: small pieces alive (debris and small solids) never pass the cap.
     let life = life.with_max_debris(40);
     let (mut w, mut b) = world(
         vec![tower()],
@@ -344,7 +344,12 @@ fn debris_is_capped_and_the_excess_goes_whole() {
     );
     w.blast(&Blast::new(DVec3::new(0.0, 15.0, 0.0), 5.0), &mut b)
         .unwrap();
-    let debris = |w: &World| w.pieces().filter(|p| p.kind == PieceKind::Debris).count();
+    let debris = |w: &World| {
+        w.pieces()
+            .filter(|p| p.state == PieceState::Dynamic)
+            .filter(|p| p.kind == PieceKind::Debris || p.mass.volume < 0.05)
+            .count()
+    };
     assert!(debris(&w) <= 40);
     for _ in 0..30 {
         w.step(1.0 / 60.0, &mut b);
@@ -639,7 +644,14 @@ fn the_recorder_replays_the_run() {
         let (mut w, mut b) = world(vec![tower()], WorldOptions::default().with_seed(21));
         let s = Scenario::from_json(scenario_text()).unwrap();
         let mut rec = Recorder::new(&w, 30.0);
-        run_scenario(&mut w, &mut b, &s, &mut |w, b, _, _| rec.frame(w, b)).unwrap();
+        // Pieces made and removed within one call (a blast's pieces over the small-piece
+        // budget) are never in a frame, so never in the file.
+        let mut seen = std::collections::BTreeSet::new();
+        run_scenario(&mut w, &mut b, &s, &mut |w, b, _, _| {
+            seen.extend(w.pieces().map(|p| p.id));
+            rec.frame(w, b);
+        })
+        .unwrap();
         let expired: Vec<u32> = w
             .drain_events()
             .iter()
@@ -647,6 +659,7 @@ fn the_recorder_replays_the_run() {
                 Event::Expired { id, .. } => Some(*id),
                 _ => None,
             })
+            .filter(|id| seen.contains(id))
             .collect();
         let alive = w.pieces().count();
         let (nodes, anim) = rec.finish(&w, &b, true);

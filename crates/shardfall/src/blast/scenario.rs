@@ -5,7 +5,7 @@
 //! ```json
 //! {"seconds": 8, "fps": 60,
 //!  "blasts": [{"time": 0.5, "at": [0, 2, 0], "radius": 4, "power": 1}],
-//!  "lifecycle": {"enabled": true, "small_volume": 0.02, "ttl": 4, "max_large": 200}}
+//!  "lifecycle": {"enabled": true, "small_volume": 0.02, "ttl": 4, "max_large": 150}}
 //! ```
 //!
 //! `power` defaults to 1, `lifecycle` to [`LifecycleOptions::default`] (missing fields

@@ -72,25 +72,17 @@ impl World {
         out
     }
 
-    /// Breaks the oldest large dynamic pieces over the budget into small, short-lived
-    /// ones, or removes them whole when their debris would pass
-    /// [`crate::lifecycle::LifecycleOptions::max_debris`] or they cannot be cut (the
-    /// budget holds whatever the geometry); returns how many broke and how many went.
+    /// Removes the oldest small dynamic pieces (debris and small solids) over
+    /// [`crate::lifecycle::LifecycleOptions::max_debris`], then breaks the oldest large
+    /// dynamic pieces over the budget into small, short-lived ones, or removes them whole
+    /// when their debris would pass `max_debris` or they cannot be cut (the budget holds
+    /// whatever the geometry); returns how many broke and how many went.
     pub(super) fn enforce_budget(&mut self, backend: &mut dyn PhysicsBackend) -> (usize, usize) {
         let life = self.options.lifecycle;
         if !life.enabled {
             return (0, 0);
         }
-        let mut large: Vec<(f64, u32)> = self
-            .pieces
-            .values()
-            .filter(|p| p.is_large(life.small_volume))
-            .map(|p| (p.released_at.unwrap_or(0.0), p.id))
-            .collect();
-        if large.len() <= life.max_large {
-            return (0, 0);
-        }
-        let mut small = self
+        let mut smalls: Vec<(f64, u32)> = self
             .pieces
             .values()
             .filter(|p| {
@@ -98,7 +90,28 @@ impl World {
                     && (p.kind == PieceKind::Debris
                         || (p.kind == PieceKind::Solid && !p.is_large(life.small_volume)))
             })
-            .count();
+            .map(|p| (p.released_at.unwrap_or(0.0), p.id))
+            .collect();
+        let mut removed = 0;
+        if smalls.len() > life.max_debris {
+            smalls.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let now = self.time;
+            for &(_, id) in &smalls[..smalls.len() - life.max_debris] {
+                self.remove_piece(id, backend);
+                self.events.push(Event::Expired { id, time: now });
+                removed += 1;
+            }
+        }
+        let mut small = smalls.len().min(life.max_debris);
+        let mut large: Vec<(f64, u32)> = self
+            .pieces
+            .values()
+            .filter(|p| p.is_large(life.small_volume))
+            .map(|p| (p.released_at.unwrap_or(0.0), p.id))
+            .collect();
+        if large.len() <= life.max_large {
+            return (0, removed);
+        }
         large.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let excess = large.len() - life.max_large;
         let pattern_ok = self
@@ -114,7 +127,7 @@ impl World {
             .ok();
         }
         let now = self.time;
-        let (mut broken, mut removed) = (0, 0);
+        let mut broken = 0;
         for &(_, id) in &large[..excess] {
             let Some(p) = self.pieces.get(&id) else {
                 continue;

@@ -11,9 +11,10 @@
 //!   [`LifecycleOptions::max_large`], the excess, oldest release first, breaks into
 //!   debris (a concrete pattern of [`LifecycleOptions::break_cells`] cells placed over the
 //!   piece), which expires like any small piece, as the paper's large fragments
-//!   "spontaneously break apart into small fragments". Debris is bounded too: a large piece
-//!   whose debris would take the small pieces alive (debris and small solids) past
-//!   [`LifecycleOptions::max_debris`] is removed whole instead. Without that bound a big
+//!   "spontaneously break apart into small fragments". Small pieces are bounded too: past
+//!   [`LifecycleOptions::max_debris`] small pieces alive (debris and small solids) the
+//!   oldest expire early, and a large piece whose debris would pass it is removed whole
+//!   instead of broken. Without that bound a big
 //!   blast feeds the physics engine tens of thousands of bodies (25 Delft buildings make
 //!   about 2,000 fragments; breaking 1,800 of them into 24 cells each gave 12,000 bodies
 //!   and one-second frames). Both budgets are enforced after every blast and every step,
@@ -42,12 +43,12 @@ pub struct LifecycleOptions {
     pub ttl: f64,
     /// Seconds a leaf lives after its release (default 4).
     pub leaf_ttl: f64,
-    /// Most large dynamic pieces at once (default 200).
+    /// Most large dynamic pieces at once (default 150).
     pub max_large: usize,
     /// Cells of the pattern that breaks an excess large piece (default 8).
     pub break_cells: usize,
-    /// Most small dynamic pieces (debris and small solids) that breaking may lead to: past
-    /// it, an excess large piece is removed instead of broken (default 600).
+    /// Most small dynamic pieces (debris and small solids) at once: past it the oldest
+    /// expire early, and an excess large piece is removed instead of broken (default 250).
     pub max_debris: usize,
     /// Metres below the scene's lowest point at which a falling piece is removed
     /// (default 50).
@@ -61,9 +62,9 @@ impl Default for LifecycleOptions {
             small_volume: 0.02,
             ttl: 4.0,
             leaf_ttl: 4.0,
-            max_large: 200,
+            max_large: 150,
             break_cells: 8,
-            max_debris: 600,
+            max_debris: 250,
             fall_limit: 50.0,
         }
     }
