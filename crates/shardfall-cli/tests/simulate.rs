@@ -11,6 +11,7 @@
 //! - `demo` runs from a clean clone and writes `scene.glb` and `report.json`;
 //! - bad scenarios exit 2 with the problem named.
 
+use shardfall_testkit::fixtures::ground_sheet;
 use shardfall_testkit::TempDir;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -38,27 +39,6 @@ fn assert_ok(out: &Output) {
     );
 }
 
-/// A flat ground sheet of side `size` on y = 0 (2 m cells), facing up.
-fn ground(size: f64) -> Mesh {
-    let n = (size / 2.0) as u32;
-    let mut positions = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let f = |k: u32| f64::from(k) * 2.0 - size / 2.0;
-            positions.push(DVec3::new(f(i), 0.0, f(j)));
-        }
-    }
-    let mut indices = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            indices.push([a, a + n + 1, a + 1]);
-            indices.push([a + 1, a + n + 1, a + n + 2]);
-        }
-    }
-    Mesh::new(positions, indices)
-}
-
 /// A scene file: a 3 × 20 × 3 m concrete tower on a ground sheet, tagged by extras.
 fn scene_file(dir: &TempDir) -> String {
     let node = |name: &str, mesh: Mesh, terrain: &str| OutputNode {
@@ -68,7 +48,7 @@ fn scene_file(dir: &TempDir) -> String {
         attributes: Default::default(),
     };
     let nodes = vec![
-        node("ground", ground(160.0), "ground"),
+        node("ground", ground_sheet(160.0, 80), "ground"),
         node(
             "tower",
             primitives::box_at(DVec3::new(-1.5, 0.0, -1.5), DVec3::new(1.5, 20.0, 1.5)),

@@ -28,6 +28,7 @@ use shardfall::mesh::primitives::{box_at, cuboid, union_of_disjoint};
 use shardfall::mesh::Mesh;
 use shardfall::prelude::*;
 use shardfall_rapier::{RapierBackend, RapierOptions};
+use shardfall_testkit::fixtures::ground_sheet;
 
 const DT: f64 = 1.0 / 60.0;
 const DENSITY: f64 = 2400.0;
@@ -499,30 +500,6 @@ fn box_dropped_from_5_m_never_sinks() {
     let low = lowest(&physics, 1, &cube);
     assert!((-0.01..0.03).contains(&low), "rests on the ground: {low}");
     assert!(physics.is_sleeping(1));
-}
-
-/// An open ground sheet: a `n × n` grid of quads over `size` metres at y = 0, facing up.
-fn ground_sheet(size: f64, n: u32) -> Mesh {
-    let mut positions = Vec::new();
-    let step = size / f64::from(n);
-    for j in 0..=n {
-        for i in 0..=n {
-            positions.push(DVec3::new(
-                -size / 2.0 + step * f64::from(i),
-                0.0,
-                -size / 2.0 + step * f64::from(j),
-            ));
-        }
-    }
-    let mut indices = Vec::new();
-    let at = |i: u32, j: u32| j * (n + 1) + i;
-    for j in 0..n {
-        for i in 0..n {
-            indices.push([at(i, j), at(i, j + 1), at(i + 1, j)]);
-            indices.push([at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)]);
-        }
-    }
-    Mesh::new(positions, indices)
 }
 
 #[test]

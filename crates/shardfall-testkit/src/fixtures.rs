@@ -1,4 +1,5 @@
-//! Small closed meshes built in code, with known volumes and topology.
+//! Small closed meshes built in code, with known volumes and topology, and an open ground
+//! sheet.
 //!
 //! Built here rather than with `shardfall::mesh::primitives` so that a bug in the
 //! library's primitives cannot hide in the tests that use them.
@@ -165,6 +166,30 @@ pub fn torus(r: f64, big_r: f64, n: u32, m: u32) -> Mesh {
         mesh.indices.iter_mut().for_each(|t| t.swap(1, 2));
     }
     mesh
+}
+
+/// An open ground sheet: `n × n` square cells over `size × size` metres at `y = 0`,
+/// centred on the origin, two triangles per cell, facing `+Y`.
+#[must_use]
+pub fn ground_sheet(size: f64, n: u32) -> Mesh {
+    let n = n.max(1);
+    let at = |k: u32| f64::from(k) / f64::from(n) * size - size / 2.0;
+    let mut positions = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(DVec3::new(at(i), 0.0, at(j)));
+        }
+    }
+    let mut indices = Vec::with_capacity((2 * n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
+            indices.push([a, c, b]);
+            indices.push([b, c, d]);
+        }
+    }
+    Mesh::new(positions, indices)
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@ use shardfall::lifecycle::LifecycleOptions;
 use shardfall::mesh::io::glb_bytes;
 use shardfall::mesh::{primitives, Mesh};
 use shardfall::scene::{Lod, Scene, SceneObject, ScenePart, SourceMesh, TerrainInfo, TerrainType};
+use shardfall_testkit::fixtures::ground_sheet;
 
 fn building(name: &str, lo: DVec3, hi: DVec3) -> SceneObject {
     SceneObject::new(
@@ -445,29 +446,9 @@ fn events_mirror_the_world() {
 }
 
 /// A flat square of side `size` on y = 0, `n` × `n` quads.
-fn flat_ground(size: f64, n: u32) -> Mesh {
-    let mut positions = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            let f = |k: u32| k as f64 / n as f64 * size - size / 2.0;
-            positions.push(DVec3::new(f(i), 0.0, f(j)));
-        }
-    }
-    let mut indices = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i;
-            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
-            indices.push([a, c, b]);
-            indices.push([b, c, d]);
-        }
-    }
-    Mesh::new(positions, indices)
-}
-
 #[test]
 fn the_ground_craters() {
-    let ground = flat_ground(20.0, 20);
+    let ground = ground_sheet(20.0, 20);
     let objects = vec![SceneObject::new(
         "ground",
         ground,

@@ -5,6 +5,7 @@ use super::caps::Caps;
 use super::cut::{Attr, Cut, FxMap, WHOLE};
 use super::{FractureError, FractureStats};
 use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
+use crate::math::union_find::find;
 use crate::mesh::{plane_axes, Mesh, SurfaceId};
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
@@ -13,14 +14,6 @@ enum Src {
     Surf(u32),
     /// Cap index, triangle index, used reversed (by the back cell).
     Cap(u32, u32, bool),
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        parent[x as usize] = parent[parent[x as usize] as usize];
-        x = parent[x as usize];
-    }
-    x
 }
 
 impl Cut<'_> {

@@ -13,6 +13,7 @@
 use glam::DVec3;
 
 use super::Mesh;
+use crate::math::union_find::{find, singletons, union};
 
 /// Sentinel for "no neighbour" in [`Topology::edge_neighbors`].
 pub const NO_NEIGHBOR: u32 = u32::MAX;
@@ -341,23 +342,11 @@ impl Topology {
     #[must_use]
     pub fn components(&self) -> (usize, Vec<u32>) {
         let n = self.triangles.len();
-        let mut parent: Vec<u32> = (0..n as u32).collect();
-        fn find(parent: &mut [u32], mut x: u32) -> u32 {
-            while parent[x as usize] != x {
-                let up = parent[parent[x as usize] as usize];
-                parent[x as usize] = up;
-                x = up;
-            }
-            x
-        }
+        let mut parent = singletons(n);
+        // The lower root wins, so the numbering below goes by lowest triangle.
         self.for_each_edge(|sides| {
             for s in &sides[1..] {
-                let (ra, rb) = (
-                    find(&mut parent, sides[0].triangle),
-                    find(&mut parent, s.triangle),
-                );
-                // Keep the lower root so the numbering below goes by lowest triangle.
-                parent[ra.max(rb) as usize] = ra.min(rb);
+                union(&mut parent, sides[0].triangle, s.triangle);
             }
         });
         let mut ids = vec![u32::MAX; n];

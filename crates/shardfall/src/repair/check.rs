@@ -1,6 +1,8 @@
 //! Closedness by position, for the report: edges and vertex fans counted on welded ids,
 //! for the whole mesh or per component.
 
+use crate::math::union_find::find;
+
 /// Edge and vertex problems of a set of triangles.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct Counts {
@@ -29,15 +31,6 @@ pub(crate) struct Checked {
     /// Triangles on an edge that is non-manifold or inconsistent within its group,
     /// ascending.
     pub conflicts: Vec<u32>,
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
-    }
-    x
 }
 
 /// Checks `tris` (welded ids below `nv`), grouped by `comps` (component per triangle and

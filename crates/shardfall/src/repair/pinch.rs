@@ -8,16 +8,8 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
+use crate::math::union_find::{find, singletons};
 use crate::mesh::Mesh;
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
-    }
-    x
-}
 
 /// Separates the fans of every pinched vertex of `out` (`out_w`: the same triangles on
 /// welded ids below `nw`, updated with new ids from `nw` on). Moves each new vertex by
@@ -25,7 +17,7 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 /// vertex copies made.
 pub(crate) fn separate(out: &mut Mesh, out_w: &mut [[u32; 3]], nw: usize, distance: f64) -> usize {
     let n = out_w.len();
-    let mut parent: Vec<u32> = (0..3 * n as u32).collect();
+    let mut parent = singletons(3 * n);
     let mut seen: HashMap<(u32, u32), u32> = HashMap::with_capacity(6 * n);
     for (t, w) in out_w.iter().enumerate() {
         for k in 0..3 {

@@ -7,6 +7,7 @@
 
 use glam::DVec3;
 
+use crate::math::union_find::{find, singletons, union};
 use crate::mesh::plane_axes;
 
 const NONE: u32 = u32::MAX;
@@ -186,22 +187,6 @@ pub(crate) struct Loops {
     pub broken: usize,
 }
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
-    }
-    x
-}
-
-fn union(parent: &mut [u32], a: u32, b: u32) {
-    let (ra, rb) = (find(parent, a), find(parent, b));
-    if ra != rb {
-        parent[ra.max(rb) as usize] = ra.min(rb);
-    }
-}
-
 impl Surface {
     /// Glues, orients and splits `tris` (welded corners, no degenerate or duplicate
     /// triangle) with welded positions `pos`.
@@ -287,7 +272,7 @@ impl Surface {
         }
 
         // Split vertices: corners joined across glued sides.
-        let mut parent: Vec<u32> = (0..3 * n as u32).collect();
+        let mut parent = singletons(3 * n);
         for s in 0..3 * n as u32 {
             let p = glue[s as usize];
             if p == NONE || p < s {

@@ -5,6 +5,7 @@
 use glam::DVec3;
 
 use super::ShellStats;
+use crate::math::union_find::{find, singletons, union};
 use crate::mesh::{Mesh, Topology};
 
 /// The oriented surface.
@@ -52,20 +53,6 @@ fn sides(welded: &[[u32; 3]]) -> Vec<Side> {
     }
     out.sort_unstable_by_key(|s| (s.lo, s.hi, s.k, s.corner));
     out
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
-    }
-    x
-}
-
-fn union(parent: &mut [u32], a: u32, b: u32) {
-    let (ra, rb) = (find(parent, a), find(parent, b));
-    parent[ra.max(rb) as usize] = ra.min(rb);
 }
 
 const NONE: u32 = u32::MAX;
@@ -227,7 +214,7 @@ impl Surface {
                 side
             }
         };
-        let mut parent: Vec<u32> = (0..3 * n as u32).collect();
+        let mut parent = singletons(3 * n);
         let mut open = vec![true; 3 * n];
         let sorted = sides(&welded);
         let mut by_side = vec![0u32; 3 * n];

@@ -7,6 +7,7 @@ use super::classify::{class_of_info, class_of_name, Class, Shape};
 use super::cluster::cluster;
 use super::grain::{grain_axis, Moments};
 use super::{select_lod, TreeError, TreeOptions};
+use crate::math::union_find::{find, singletons, union};
 use crate::mesh::Mesh;
 use crate::scene::{SceneObject, ScenePart};
 
@@ -207,20 +208,8 @@ fn components(
     classes: usize,
     vertices: usize,
 ) -> (usize, Vec<u32>) {
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            let up = parent[parent[x as usize] as usize];
-            parent[x as usize] = up;
-            x = up;
-        }
-        x
-    }
-    fn union(parent: &mut [u32], a: u32, b: u32) {
-        let (a, b) = (find(parent, a), find(parent, b));
-        parent[a.max(b) as usize] = a.min(b);
-    }
     let n = tris.len();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
+    let mut parent = singletons(n);
     edges.for_each_pair(|s, o| {
         let (a, b) = (s / 3, o / 3);
         if class[a as usize] == class[b as usize] {
@@ -244,7 +233,9 @@ fn components(
                 let slot = v as usize * classes + class[t] as usize;
                 match at_vertex[slot] {
                     u32::MAX => at_vertex[slot] = t as u32,
-                    other => union(&mut parent, t as u32, other),
+                    other => {
+                        union(&mut parent, t as u32, other);
+                    }
                 }
             }
         }
