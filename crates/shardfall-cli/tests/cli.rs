@@ -12,7 +12,10 @@
 //! - `real_*`: shared data (skipped with a message when absent).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::{assert_ok, shardfall, stderr, stdout};
 
 use glam::DVec3;
 use serde_json::Value;
@@ -22,32 +25,6 @@ use shardfall::pattern::Pattern;
 use shardfall_testkit::{
     check_closed_manifold, check_oriented_outward, digest, require_data, volume, TempDir,
 };
-
-fn shardfall(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shardfall"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn stdout(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-#[track_caller]
-fn assert_ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        stdout(out),
-        stderr(out)
-    );
-}
 
 /// Asserts a failure with exit code 2 whose stderr names every one of `words`.
 #[track_caller]

@@ -1,18 +1,12 @@
 //! `shardfall prepare` end to end: the output glb has the input's node names, what the
 //! report calls closed is closed, `--text` prints the summary, and bad input exits 2.
 
-use std::process::{Command, Output};
+mod common;
+use common::shardfall;
 
 use serde_json::Value;
 use shardfall::mesh::io;
 use shardfall_testkit::{check_closed_manifold, require_data, volume, TempDir};
-
-fn shardfall(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shardfall"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 /// A unit cube without its top (two triangles), as OBJ, object `open_box`, plus a
 /// closed tetrahedron `tetra`.

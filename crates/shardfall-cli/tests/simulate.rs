@@ -1,9 +1,9 @@
 //! `shardfall simulate` and `shardfall demo` end to end:
 //!
 //! - pieces released by support fall (their height drops) and come to rest above the
-//!   ground; no piece ends below the terrain (checked on the ballistic backend: on Rapier
-//!   a piece pressed into the open ground sheet can still pass through it, an open
-//!   problem of the Rapier backend);
+//!   ground; no piece ends below the terrain (here through the CLI on the ballistic
+//!   backend; `crates/shardfall-rapier/tests/scene.rs` checks every piece against the
+//!   terrain on Rapier, every frame);
 //! - expired pieces are gone from the world (the report) and from the animation (hidden
 //!   at scale 0 from their expiry on; absent from the end state);
 //! - the output holds the animation and every node keeps its `shardfall` extras;
@@ -14,30 +14,15 @@
 use shardfall_testkit::fixtures::ground_sheet;
 use shardfall_testkit::TempDir;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::{assert_ok, shardfall, stderr};
 
 use glam::DVec3;
 use serde_json::{json, Value};
 use shardfall::mesh::io::{self, OutputNode};
 use shardfall::mesh::{primitives, Mesh};
-
-fn shardfall(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shardfall"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-#[track_caller]
-fn assert_ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 /// A scene file: a 3 × 20 × 3 m concrete tower on a ground sheet, tagged by extras.
 fn scene_file(dir: &TempDir) -> String {
@@ -72,6 +57,13 @@ fn scenario_file(dir: &TempDir) -> String {
     path
 }
 
+/// `shardfall simulate SCENE --scenario SCENARIO --out OUT` and `extra` flags.
+fn simulate(scene: &str, scenario: &str, out: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["simulate", scene, "--scenario", scenario, "--out", out];
+    args.extend_from_slice(extra);
+    shardfall(&args)
+}
+
 fn read_json(path: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -81,18 +73,12 @@ fn released_pieces_fall_and_rest_above_the_ground_and_expired_ones_are_gone() {
     let dir = TempDir::new("sim-tower");
     let (scene, scenario) = (scene_file(&dir), scenario_file(&dir));
     let (out, report) = (dir.str("out.glb"), dir.str("report.json"));
-    let run = shardfall(&[
-        "simulate",
+    let run = simulate(
         &scene,
-        "--scenario",
         &scenario,
-        "--out",
         &out,
-        "--report",
-        &report,
-        "--backend",
-        "ballistic",
-    ]);
+        &["--report", &report, "--backend", "ballistic"],
+    );
     assert_ok(&run);
     let doc = read_json(&report);
     assert_eq!(doc["frames"], 240);
@@ -147,16 +133,12 @@ fn released_pieces_fall_and_rest_above_the_ground_and_expired_ones_are_gone() {
     }
     // Same scenario, same bytes.
     let again = dir.str("again.glb");
-    assert_ok(&shardfall(&[
-        "simulate",
+    assert_ok(&simulate(
         &scene,
-        "--scenario",
         &scenario,
-        "--out",
         &again,
-        "--backend",
-        "ballistic",
-    ]));
+        &["--backend", "ballistic"],
+    ));
     assert_eq!(std::fs::read(&again).unwrap(), bytes);
 }
 
@@ -167,16 +149,7 @@ fn a_rapier_run_is_recorded_and_repeatable() {
     let dir = TempDir::new("sim-rapier");
     let (scene, scenario) = (scene_file(&dir), scenario_file(&dir));
     let (out, report) = (dir.str("out.glb"), dir.str("report.json"));
-    assert_ok(&shardfall(&[
-        "simulate",
-        &scene,
-        "--scenario",
-        &scenario,
-        "--out",
-        &out,
-        "--report",
-        &report,
-    ]));
+    assert_ok(&simulate(&scene, &scenario, &out, &["--report", &report]));
     let doc = read_json(&report);
     assert!(doc["blasts"][0]["released_by_support"].as_u64().unwrap() > 0);
     let bytes = std::fs::read(&out).unwrap();
@@ -198,14 +171,7 @@ fn a_rapier_run_is_recorded_and_repeatable() {
         "{fallen:?}"
     );
     let again = dir.str("again.glb");
-    assert_ok(&shardfall(&[
-        "simulate",
-        &scene,
-        "--scenario",
-        &scenario,
-        "--out",
-        &again,
-    ]));
+    assert_ok(&simulate(&scene, &scenario, &again, &[]));
     assert_eq!(std::fs::read(&again).unwrap(), bytes);
 }
 
@@ -223,21 +189,9 @@ fn bad_scenarios_exit_2() {
     ] {
         let path = dir.str(name);
         std::fs::write(&path, text).unwrap();
-        let out = shardfall(&[
-            "simulate",
-            &scene,
-            "--scenario",
-            &path,
-            "--out",
-            &dir.str("x.glb"),
-        ]);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        assert!(String::from_utf8_lossy(&out.stderr).contains(name));
+        let out = simulate(&scene, &path, &dir.str("x.glb"), &[]);
+        assert_eq!(out.status.code(), Some(2), "{name}: {}", stderr(&out));
+        assert!(stderr(&out).contains(name));
     }
 }
 

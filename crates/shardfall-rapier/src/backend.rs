@@ -157,6 +157,8 @@ pub struct RapierBackend {
     overlaps: Overlaps,
     /// Dynamic bodies added since the last step, to test for such overlaps.
     pending: Vec<u32>,
+    /// Bodies frozen now (see `RapierBackend::freeze`).
+    frozen: usize,
 }
 
 impl std::fmt::Debug for RapierBackend {
@@ -198,6 +200,7 @@ impl RapierBackend {
             counters: RapierCounters::default(),
             substeps: 0,
             overlaps: Overlaps::default(),
+            frozen: 0,
             pending: Vec::new(),
         }
     }
@@ -317,7 +320,7 @@ impl RapierBackend {
         } else {
             0.0
         };
-        let frozen_any = self.entries.values().any(|e| e.frozen.is_some());
+        let frozen_any = self.frozen > 0;
         let mut to_freeze = Vec::new();
         let mut to_thaw = Vec::new();
         let debris_deadline = self.options.debris_settle_time;
@@ -459,6 +462,7 @@ impl RapierBackend {
             body.set_angular_damping(0.0);
             body.set_body_type(RigidBodyType::Fixed, false);
             self.counters.freezes += 1;
+            self.frozen += 1;
             entry.frozen = Some(aabb);
             entry.anchor = None;
             entry.awake_for = 0.0;
@@ -473,6 +477,7 @@ impl RapierBackend {
         };
         entry.frozen = None;
         self.counters.thaws += 1;
+        self.frozen -= 1;
         entry.anchor = None;
         entry.awake_for = 0.0;
         entry.still = None;
@@ -486,7 +491,7 @@ impl RapierBackend {
     /// Thaws the frozen bodies whose bounds come within 5 cm of `handle`'s (it is about to
     /// go or move: what rests on it must be free to fall).
     fn thaw_around(&mut self, handle: RigidBodyHandle) {
-        if !self.entries.values().any(|e| e.frozen.is_some()) {
+        if self.frozen == 0 {
             return;
         }
         let (bodies, colliders) = (&self.world.bodies, &self.world.colliders);
@@ -732,6 +737,7 @@ impl PhysicsBackend for RapierBackend {
             self.thaw_around(handle);
         }
         if let Some(entry) = self.entries.remove(&id) {
+            self.frozen -= usize::from(entry.frozen.is_some());
             self.world.remove_body(entry.handle);
             self.overlaps.forget(id);
             self.pending.retain(|&p| p != id);

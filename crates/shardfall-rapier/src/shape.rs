@@ -81,11 +81,14 @@ fn valid_indices(mesh: &Mesh) -> Vec<[u32; 3]> {
         .collect()
 }
 
-/// The fixed-body shape of `mesh` in the body frame: its convex hull when the mesh is a
-/// closed convex solid (a slab, a box tile: solid, so nothing pressed into it can end up
-/// inside or behind a face), else a triangle mesh; `None` when it has no usable triangle
-/// (empty, out-of-range indices, non-finite or all-degenerate vertices).
-pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<(SharedShape, ShapeKind)> {
+/// What every fixed body starts from: `None` when `mesh` has a non-finite vertex or no
+/// triangle with indices in range; `Ok` its hull when it is a closed convex solid; else
+/// `Err` its body-frame points and valid triangles, for the caller's shape.
+#[allow(clippy::type_complexity)]
+fn fixed_input(
+    mesh: &Mesh,
+    offset: DVec3,
+) -> Option<Result<(SharedShape, ShapeKind), (Vec<Vector>, Vec<[u32; 3]>)>> {
     if mesh.positions.iter().any(|p| !p.is_finite()) {
         return None;
     }
@@ -94,9 +97,21 @@ pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<(SharedShape, S
     if indices.is_empty() {
         return None;
     }
-    if let Some(hull) = convex_solid(&points, &indices) {
-        return Some((hull, ShapeKind::StaticHull));
-    }
+    Some(match convex_solid(&points, &indices) {
+        Some(hull) => Ok((hull, ShapeKind::StaticHull)),
+        None => Err((points, indices)),
+    })
+}
+
+/// The fixed-body shape of `mesh` in the body frame: its convex hull when the mesh is a
+/// closed convex solid (a slab, a box tile: solid, so nothing pressed into it can end up
+/// inside or behind a face), else a triangle mesh; `None` when it has no usable triangle
+/// (empty, out-of-range indices, non-finite or all-degenerate vertices).
+pub(crate) fn static_shape(mesh: &Mesh, offset: DVec3) -> Option<(SharedShape, ShapeKind)> {
+    let (points, indices) = match fixed_input(mesh, offset)? {
+        Ok(hull) => return Some(hull),
+        Err(input) => input,
+    };
     // Internal-edge fixing keeps bodies from catching on the seams between coplanar
     // triangles (ground tiles, fracture caps); degenerate triangles are dropped.
     let flags = TriMeshFlags::FIX_INTERNAL_EDGES | TriMeshFlags::DELETE_DEGENERATE_TRIANGLES;
@@ -121,17 +136,10 @@ pub(crate) fn ground_shape(
     up: DVec3,
     thickness: f64,
 ) -> Option<(SharedShape, ShapeKind)> {
-    if mesh.positions.iter().any(|p| !p.is_finite()) {
-        return None;
-    }
-    let points = local_points(mesh, offset);
-    let indices = valid_indices(mesh);
-    if indices.is_empty() {
-        return None;
-    }
-    if let Some(hull) = convex_solid(&points, &indices) {
-        return Some((hull, ShapeKind::StaticHull));
-    }
+    let (points, indices) = match fixed_input(mesh, offset)? {
+        Ok(hull) => return Some(hull),
+        Err(input) => input,
+    };
     let up = vec_in(up);
     let extent = mesh
         .bounds()

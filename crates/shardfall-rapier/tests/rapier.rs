@@ -293,7 +293,7 @@ fn scene_run(steps: usize) -> Vec<(u32, Pose)> {
         .iter()
         .enumerate()
     {
-        add_fragment(&mut physics, 100 + i as u32, f);
+        add_fragment(&mut physics, 100 + i as u32, f, f.mass.volume < 0.01);
     }
     physics.apply_impulse(3, DVec3::new(5.0, 0.0, 1.0), DVec3::new(0.1, 2.0, 0.0));
     for _ in 0..steps {
@@ -336,7 +336,7 @@ fn fracture_box(centre: DVec3, cells: usize, seed: u64) -> Vec<Fragment> {
         .fragments
 }
 
-fn add_fragment(physics: &mut RapierBackend, id: u32, f: &Fragment) {
+fn add_fragment(physics: &mut RapierBackend, id: u32, f: &Fragment, debris: bool) {
     let mass = f.mass.with_density(DENSITY);
     physics.add_dynamic(DynamicBody {
         id,
@@ -347,7 +347,7 @@ fn add_fragment(physics: &mut RapierBackend, id: u32, f: &Fragment) {
         pose: Pose::IDENTITY,
         linear_velocity: DVec3::ZERO,
         angular_velocity: DVec3::ZERO,
-        debris: f.mass.volume < 0.01,
+        debris,
     });
 }
 
@@ -358,7 +358,7 @@ fn fractured_box_settles_on_ground() {
     let fragments = fracture_box(DVec3::new(0.0, 1.5, 0.0), 24, 7);
     assert!(fragments.len() > 10);
     for (i, f) in fragments.iter().enumerate() {
-        add_fragment(&mut physics, i as u32 + 1, f);
+        add_fragment(&mut physics, i as u32 + 1, f, f.mass.volume < 0.01);
     }
     // Transient penetration while the pile collapses is Rapier's soft contact at work; what
     // must hold is where the pieces end up.
@@ -451,18 +451,7 @@ fn fractured_pile_falls_asleep() {
     let fragments = fracture_box(DVec3::new(0.0, 1.5, 0.0), 100, 7);
     assert!(fragments.len() >= 60, "{}", fragments.len());
     for (i, f) in fragments.iter().enumerate() {
-        let mass = f.mass.with_density(DENSITY);
-        physics.add_dynamic(DynamicBody {
-            id: i as u32 + 1,
-            mesh: &f.mesh,
-            mass: mass.mass,
-            centre_of_mass: mass.centroid,
-            inertia: mass.inertia,
-            pose: Pose::IDENTITY,
-            linear_velocity: DVec3::ZERO,
-            angular_velocity: DVec3::ZERO,
-            debris: true,
-        });
+        add_fragment(&mut physics, i as u32 + 1, f, true);
     }
     for _ in 0..360 {
         physics.step(DT);

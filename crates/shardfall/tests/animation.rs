@@ -168,12 +168,18 @@ fn trs(t: Vec3, r: Quat, s: Vec3, v: Vec3) -> DVec3 {
 
 // ---- structure ----
 
+/// The animated file of `nodes` and `anim`, read back by the `gltf` crate.
+fn imported(nodes: &[OutputNode], anim: &Animation) -> (gltf::Document, Vec<gltf::buffer::Data>) {
+    let bytes = glb_bytes_animated(nodes, anim).unwrap();
+    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    (doc, buffers)
+}
+
 #[test]
 fn one_animation_with_three_linear_channels_per_animated_node() {
     let nodes = nodes();
     let anim = animation(&nodes);
-    let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
-    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let (doc, buffers) = imported(&nodes, &anim);
     assert_eq!(doc.animations().count(), 1);
     let a = doc.animations().next().unwrap();
     assert_eq!(a.name(), Some("blast"));
@@ -218,8 +224,7 @@ fn one_animation_with_three_linear_channels_per_animated_node() {
 fn gltf_trs_at_each_key_matches_the_pose_applied_to_the_rest_mesh() {
     let nodes = nodes();
     let anim = animation(&nodes);
-    let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
-    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let (doc, buffers) = imported(&nodes, &anim);
     let a = doc.animations().next().unwrap();
     for track in &anim.tracks {
         let rest = &nodes[track.node].mesh;
@@ -256,8 +261,7 @@ fn gltf_trs_at_each_key_matches_the_pose_applied_to_the_rest_mesh() {
 fn consecutive_rotation_keys_take_the_short_way() {
     let nodes = nodes();
     let anim = animation(&nodes);
-    let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
-    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let (doc, buffers) = imported(&nodes, &anim);
     let a = doc.animations().next().unwrap();
     for track in &anim.tracks {
         let keys = read_keys(&a, &buffers, track.node).unwrap();
@@ -284,8 +288,7 @@ fn consecutive_rotation_keys_take_the_short_way() {
 fn scale_zero_collapses_the_node_to_one_point() {
     let nodes = nodes();
     let anim = animation(&nodes);
-    let bytes = glb_bytes_animated(&nodes, &anim).unwrap();
-    let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
+    let (doc, buffers) = imported(&nodes, &anim);
     let a = doc.animations().next().unwrap();
     let ball = &anim.tracks[0];
     let keys = read_keys(&a, &buffers, ball.node).unwrap();
