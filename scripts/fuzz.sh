@@ -10,6 +10,9 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 CARGO_FUZZ_VERSION=0.13.2
 SECONDS_EACH="${FUZZ_SECONDS:-20}"
+# A fixed seed, so a run explores the same inputs in the same order (how far it
+# gets still depends on the machine's speed); FUZZ_SEED=0 lets libFuzzer pick.
+SEED="${FUZZ_SEED:-20261215}"
 
 if ! rustup run nightly rustc --version >/dev/null 2>&1; then
     echo "skipping fuzzing: no nightly toolchain (rustup toolchain install nightly)"
@@ -34,7 +37,7 @@ for t in "${targets[@]}"; do
     log="$corpus.log"
     status=0
     cargo +nightly fuzz run -O "$t" "$corpus" "seeds/$t" -- \
-        -max_total_time="$SECONDS_EACH" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=1 \
+        -max_total_time="$SECONDS_EACH" -seed="$SEED" -max_len=65536 -rss_limit_mb=2048 -print_final_stats=1 \
         >"$log" 2>&1 || status=$?
     grep -E "stat::number_of_executed_units|stat::peak_rss_mb|SUMMARY|panicked|ERROR|Test unit written" "$log" || true
     if [ "$status" -ne 0 ]; then

@@ -6,6 +6,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
+# A whole-suite run gains nothing from incremental caches (about a gigabyte).
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+df -h . | tail -n 1 | awk '{print "disk free at start: " $4 " of " $2}'
+
 step "cargo fmt --check"
 cargo fmt --all --check
 
@@ -31,3 +35,5 @@ fi
 
 step "fuzzing (bounded: FUZZ_SECONDS per target)"
 FUZZ_SECONDS="${FUZZ_SECONDS:-15}" bash scripts/fuzz.sh
+
+df -h . | tail -n 1 | awk '{print "disk free at the end: " $4 " of " $2}'

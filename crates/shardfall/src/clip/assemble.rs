@@ -4,6 +4,7 @@
 use super::caps::Caps;
 use super::cut::{Attr, Cut, FxMap, WHOLE};
 use super::{FractureError, FractureStats};
+use crate::fragment::mass::volume_is_rounding;
 use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
 use crate::math::union_find::find;
 use crate::mesh::{plane_axes, Mesh, SurfaceId};
@@ -95,6 +96,7 @@ impl Cut<'_> {
         // Fragment of every cap triangle, per side, for the bonds.
         let mut owner = [vec![u32::MAX; cap_tris], vec![u32::MAX; cap_tris]];
         let mut fragments = Vec::new();
+        let mut dust = 0usize;
         let np = self.pool.pos.len();
         let mut scratch = Scratch {
             parent: vec![0; np],
@@ -187,6 +189,23 @@ impl Cut<'_> {
                 let members = &members[piece_start[p] as usize..piece_start[p + 1] as usize];
                 let index = fragments.len() as u32;
                 let (mesh, bounds) = self.piece_mesh(&tris, members, &caps, &mut scratch);
+                let centre = (bounds.0 + bounds.1) * 0.5;
+                let mass = MassProperties::of_triangles(
+                    &mesh.positions,
+                    &mesh.indices,
+                    centre,
+                    self.options.density,
+                );
+                // A closed piece with no volume beyond rounding (both sides of a cut
+                // through self-overlapping input, coinciding) has no orientation, mass
+                // or use; it is dropped, and its caps bond nothing.
+                let size = (bounds.1 - bounds.0).length();
+                if mass.volume.abs() < 1e-9 * size * size * size
+                    && volume_is_rounding(&mesh.positions, &mesh.indices, centre, mass.volume)
+                {
+                    dust += 1;
+                    continue;
+                }
                 let mut uncut = true;
                 for &m in members {
                     if let Src::Cap(c, t, rev) = tris[m as usize].0 {
@@ -194,12 +213,6 @@ impl Cut<'_> {
                         uncut = false;
                     }
                 }
-                let mass = MassProperties::of_triangles(
-                    &mesh.positions,
-                    &mesh.indices,
-                    (bounds.0 + bounds.1) * 0.5,
-                    self.options.density,
-                );
                 fragments.push(Fragment {
                     cell,
                     mesh,
@@ -253,6 +266,7 @@ impl Cut<'_> {
             cap_failures: failures,
             degenerate_dropped: self.degenerate,
             reversed_pairs_dropped: self.reversed_dropped,
+            dust_dropped: dust,
         };
         Ok((FragmentSet { fragments, bonds }, stats))
     }

@@ -59,6 +59,10 @@ pub struct FractureStats {
     /// Triangles dropped because they come in exactly reversed pairs (a face and its
     /// reverse on the same vertices bound no volume).
     pub reversed_pairs_dropped: usize,
+    /// Closed pieces dropped because their volume is below the rounding error of its own
+    /// sum (both sides of a cut through self-overlapping input, coinciding): such a
+    /// piece has no orientation or mass to hand out.
+    pub dust_dropped: usize,
 }
 
 /// Why a fracture could not be done.

@@ -16,6 +16,28 @@ pub struct MassProperties {
     pub inertia: DMat3,
 }
 
+/// Whether `volume`, computed as [`MassProperties::of_triangles`] does over these
+/// triangles about `origin`, is smaller than the rounding error of its own sum: then
+/// neither its size nor its sign means anything (a sliver whose two sides coincide to
+/// rounding, left by a cut through self-overlapping input).
+pub(crate) fn volume_is_rounding(
+    positions: &[DVec3],
+    indices: &[[u32; 3]],
+    origin: DVec3,
+    volume: f64,
+) -> bool {
+    let mut abs = 0.0;
+    for &[a, b, c] in indices {
+        let p0 = positions[a as usize] - origin;
+        let p1 = positions[b as usize] - origin;
+        let p2 = positions[c as usize] - origin;
+        abs += p0.dot(p1.cross(p2)).abs();
+    }
+    // Each triple product is good to a few ulps of its magnitude and the sum loses at
+    // most one ulp of the running total per term.
+    (6.0 * volume).abs() <= (indices.len() as f64 + 8.0) * f64::EPSILON * abs
+}
+
 impl MassProperties {
     /// Mass properties of a closed, outward-oriented mesh of the given density.
     ///

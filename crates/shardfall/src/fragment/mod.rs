@@ -1,6 +1,6 @@
 //! Fragments and what the rest of the runtime needs of them: mass properties and bonds.
 
-mod mass;
+pub(crate) mod mass;
 
 pub use mass::MassProperties;
 
