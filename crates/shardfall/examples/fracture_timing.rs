@@ -1,0 +1,41 @@
+//! Times `Fracturer::fracture` on one mesh with a cached pattern complex, for profilers
+//! (callgrind, perf): the benchmarks' placement rule, seed 7.
+//!
+//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS`
+//! (`ITERS` repeats, default 20; the first, which builds the complex, is not timed).
+
+use std::time::Instant;
+
+use shardfall::clip::{FractureOptions, Fracturer};
+use shardfall::mesh::io;
+use shardfall::pattern::{Pattern, SitePacking};
+use shardfall::placement::Placement;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().ok_or("usage: fracture_timing MESH CELLS")?;
+    let cells: usize = args.next().ok_or("usage: fracture_timing MESH CELLS")?.parse()?;
+    let iters: usize = std::env::var("ITERS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let mesh = io::load_merged(std::path::Path::new(&path))?;
+    let (lo, hi) = mesh.bounds().ok_or("empty mesh")?;
+    let placement = Placement::random(7, (lo + hi) * 0.5, 0.5 * (hi - lo).length() * 0.5);
+    let pattern = Pattern::concrete(cells, 7, SitePacking::Uniform)?;
+    let options = FractureOptions::default();
+    let mut fracturer = Fracturer::new();
+    let set = fracturer.fracture(&mesh, &pattern, &placement, &options)?;
+    let mut times = Vec::with_capacity(iters);
+    for _ in 0..iters {
+        let t = Instant::now();
+        let again = fracturer.fracture(&mesh, &pattern, &placement, &options)?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        assert_eq!(again.fragments.len(), set.fragments.len());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    println!(
+        "{} triangles, {cells} cells: {} fragments, median {median:.3} ms over {iters}",
+        mesh.triangle_count(),
+        set.fragments.len()
+    );
+    Ok(())
+}
