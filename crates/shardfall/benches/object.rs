@@ -9,6 +9,10 @@
 //! - `delft`: one blast of radius 40 m over the Delft tile (`city/delft_lod1_tile.glb`);
 //!   every `Building/` node whose bounds meet it is an object (LoD1 buildings, open at
 //!   the bottom); the closed path fractures the same buildings repaired beforehand.
+//! - `teapot` (`problem/teapot_open.stl`) and `overlapping`
+//!   (`problem/boolean_overlapping.glb`, its 28 nodes as one object): closed parts that
+//!   cross, united before the cut (`repair::union`); the closed path cuts the repaired
+//!   parts as they are, overlaps and all.
 //!
 //! Before the criterion groups, each case is also run 11 times and the median share of
 //! each stage (from `ObjectReport::timings_ms`) is printed.
@@ -78,6 +82,22 @@ fn cases(dir: &std::path::Path) -> Vec<Case> {
         }
         Err(e) => eprintln!("skipping delft: {e}"),
     }
+    for (name, file) in [
+        ("teapot", "problem/teapot_open.stl"),
+        ("overlapping", "problem/boolean_overlapping.glb"),
+    ] {
+        match io::load_merged(&dir.join(file)) {
+            Ok(mesh) => {
+                let (lo, hi) = mesh.bounds().unwrap();
+                out.push(Case {
+                    name,
+                    placement: Placement::random(7, (lo + hi) * 0.5, 0.3 * (hi - lo).length()),
+                    objects: vec![(name.to_string(), mesh)],
+                });
+            }
+            Err(e) => eprintln!("skipping {name}: {e}"),
+        }
+    }
     out
 }
 
@@ -124,6 +144,7 @@ fn main() {
                 let t = r.report.timings_ms;
                 sum.repair += t.repair;
                 sum.winding += t.winding;
+                sum.union += t.union;
                 sum.shell += t.shell;
                 sum.fracture += t.fracture;
                 sum.check += t.check;
@@ -137,11 +158,12 @@ fn main() {
         paths.sort();
         paths.dedup();
         eprintln!(
-            "{}: {} objects, {triangles} triangles; open path median {total:.2} ms: repair {:.1} %, winding {:.1} %, shell {:.1} %, cut {:.1} %, checks {:.1} %; paths {paths:?}",
+            "{}: {} objects, {triangles} triangles; open path median {total:.2} ms: repair {:.1} %, winding {:.1} %, union {:.1} %, shell {:.1} %, cut {:.1} %, checks {:.1} %; paths {paths:?}",
             case.name,
             case.objects.len(),
             100.0 * share(|t| t.repair),
             100.0 * share(|t| t.winding),
+            100.0 * share(|t| t.union),
             100.0 * share(|t| t.shell),
             100.0 * share(|t| t.fracture),
             100.0 * share(|t| t.check),

@@ -14,8 +14,14 @@ use shardfall::placement::Placement;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let path = args.next().ok_or("usage: fracture_timing MESH CELLS")?;
-    let cells: usize = args.next().ok_or("usage: fracture_timing MESH CELLS")?.parse()?;
-    let iters: usize = std::env::var("ITERS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
+    let cells: usize = args
+        .next()
+        .ok_or("usage: fracture_timing MESH CELLS")?
+        .parse()?;
+    let iters: usize = std::env::var("ITERS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     let mesh = io::load_merged(std::path::Path::new(&path))?;
     let (lo, hi) = mesh.bounds().ok_or("empty mesh")?;
     let placement = Placement::random(7, (lo + hi) * 0.5, 0.5 * (hi - lo).length() * 0.5);

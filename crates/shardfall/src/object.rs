@@ -45,6 +45,7 @@ use crate::mesh::isosurface::{self, Grid};
 use crate::mesh::{Mesh, MeshError, Topology};
 use crate::pattern::Pattern;
 use crate::placement::Placement;
+use crate::repair::union::{union_crossing_components, UnionReport};
 use crate::repair::{repair_object, RepairError, RepairOptions, RepairReport};
 use crate::shell::{thicken, ShellError, ShellOptions, ShellSide};
 use crate::winding::WindingNumber;
@@ -262,6 +263,8 @@ pub struct ObjectTimings {
     pub repair: f64,
     /// Winding numbers (closure and the sheet test).
     pub winding: f64,
+    /// Uniting crossing closed parts.
+    pub union: f64,
     /// Thickening.
     pub shell: f64,
     /// Cutting.
@@ -287,6 +290,11 @@ pub struct ObjectReport {
     pub repair: Option<RepairReport>,
     /// Parts on the `Parts` path.
     pub parts: PartCounts,
+    /// The union of closed parts that cross each other, when it was formed (solid mode,
+    /// after repair closed the object).
+    pub union: Option<UnionReport>,
+    /// Why crossing closed parts were not united (each then counts on its own).
+    pub union_skipped: Option<String>,
     /// Volume of the solid that was fractured (what the fragments add up to).
     pub solid_volume: f64,
     /// Sum of the fragment volumes.
@@ -352,6 +360,8 @@ pub fn fracture_object(
         thickness: None,
         repair: None,
         parts: PartCounts::default(),
+        union: None,
+        union_skipped: None,
         solid_volume: 0.0,
         fragment_volume: 0.0,
         timings_ms: ObjectTimings::default(),
@@ -426,6 +436,35 @@ impl Run<'_> {
         }
     }
 
+    /// The union of `mesh`'s crossing closed parts (`comps`: the part of every triangle),
+    /// fractured; `None` when no parts cross or the union or its fragments failed (the
+    /// reason goes into the report).
+    fn united(
+        &mut self,
+        object: &str,
+        mesh: &Mesh,
+        comps: &[u32],
+        report: &mut ObjectReport,
+    ) -> Result<Option<FragmentSet>, ObjectError> {
+        let t = Instant::now();
+        let united = union_crossing_components(mesh, comps);
+        self.timings.union += ms(t);
+        match united {
+            Ok(Some(u)) => {
+                if let Attempt::Closed(set, volume) = self.attempt(object, &u.mesh)? {
+                    report.solid_volume = volume;
+                    report.union = Some(u.report);
+                    report.union_skipped = None;
+                    return Ok(Some(set));
+                }
+                report.union_skipped = Some("the union's fragments did not come out closed".into());
+            }
+            Ok(None) => {}
+            Err(e) => report.union_skipped = Some(e.to_string()),
+        }
+        Ok(None)
+    }
+
     fn thickness_of(&mut self, object: &str, mesh: &Mesh) -> Result<f64, ObjectError> {
         let t = match self.options.thickness {
             Some(t) => t,
@@ -469,6 +508,16 @@ impl Run<'_> {
         mesh: &Mesh,
         report: &mut ObjectReport,
     ) -> Result<FragmentSet, ObjectError> {
+        // 0. Closed parts that cross each other: their union, so the overlap counts once
+        // (a closed mesh whose parts do not cross goes on as it is).
+        if let Some((count, comps)) = Topology::new(mesh).closed_components() {
+            if count > 1 {
+                if let Some(set) = self.united(object, mesh, &comps, report)? {
+                    report.path = Path::Direct;
+                    return Ok(set);
+                }
+            }
+        }
         // 1. Direct. When repair follows a refusal, the refusal's edge report is not
         // needed.
         let t = Instant::now();
@@ -514,6 +563,13 @@ impl Run<'_> {
         // The cutter's test of closedness (by position, on its grid) decides: repair's
         // own `closed_after` also asks one fan per vertex, which cutting does not need.
         if repaired.report.boundary_edges_after == 0 && !repaired.report.unchanged {
+            if repaired.report.components > 1 {
+                let comps = &repaired.triangle_components;
+                if let Some(set) = self.united(object, &repaired.mesh, comps, report)? {
+                    report.path = Path::Repaired;
+                    return Ok(set);
+                }
+            }
             if let Attempt::Closed(set, volume) = self.attempt(object, &repaired.mesh)? {
                 report.path = Path::Repaired;
                 report.solid_volume = volume;

@@ -173,17 +173,22 @@ fn shell_mode_hollows_a_closed_box() {
     );
 }
 
-/// Two boxes that cross each other (a self-intersecting object): each fractured on its
-/// own, fragments closed.
+/// Two boxes that cross each other (a self-intersecting object): their union is
+/// fractured, so the overlap counts once. The boxes' corners lie exactly on each other's
+/// face diagonals, so the union moves each part by a tiny offset first.
 #[test]
-fn intersecting_parts_fracture_part_by_part() {
+fn intersecting_parts_are_united_before_fracture() {
     let mut m = primitives::box_at(DVec3::ZERO, DVec3::splat(2.0));
     m.append(&primitives::box_at(DVec3::splat(1.0), DVec3::splat(3.0)));
     let (set, report) = run(&m, &ObjectOptions::default()).unwrap();
     assert!(!set.fragments.is_empty());
-    // Either the cutter took it whole or part by part; the volumes add up either way
-    // (checked in `run`); whole, the overlap counts twice.
-    assert!((set.total_volume() - 16.0).abs() < 1e-9, "{report:?}");
+    let union = report.union.as_ref().expect("united");
+    assert!(
+        union.perturbation > 0.0 && union.perturbation < 1e-4,
+        "{union:?}"
+    );
+    // 8 + 8 − 1, up to the offsets' effect on the overlap.
+    assert!((set.total_volume() - 15.0).abs() < 1e-3, "{report:?}");
 }
 
 /// A sphere with a hole too large for the repair options (at most 3 edges): the part
@@ -443,6 +448,8 @@ fn open_real_meshes_keep_the_winding_number_volume() {
         "problem/lionstatue_open_badwinding.obj",
         "problem/bunny_trimesh_defects.ply",
         "problem/capsule_degenerate.obj",
+        "problem/boolean_overlapping.glb",
+        "problem/rabbit_intersecting_parts.obj",
     ];
     let mut fracturer = Fracturer::new();
     for file in files {
@@ -462,30 +469,24 @@ fn open_real_meshes_keep_the_winding_number_volume() {
         )
         .unwrap();
         check_set(file, &r.set, &r.report);
-        // Each connected part's own winding-number solid, summed: parts are solids of
-        // their own, so where closed parts cross each other (the teapot's spout and
-        // handle enter its body) the overlap counts once per part, as in the core
-        // fracture of closed input. (Against the winding number of the whole, the union,
-        // the teapot has 5.3e-3 more.)
-        let parts = shardfall::repair::repair_object(file, &mesh, &Default::default())
-            .unwrap()
-            .component_meshes();
-        let (mut v, mut var) = (0.0, 0.0);
-        for part in &parts {
-            let wn = WindingNumber::new(part).unwrap();
-            let (lo, hi) = part.bounds().unwrap();
-            let pad = (hi - lo) * 0.01;
-            let (pv, pe) = solid_volume_by_sampling(&wn, (lo - pad, hi + pad), 1_000_000, 11);
-            v += pv;
-            var += pe * pe;
-        }
+        // The winding number of the whole: where closed parts cross each other (the
+        // teapot's spout and handle enter its body) the solid is their union, which
+        // the fragments follow when the parts were united (`report.union`).
+        let wn = WindingNumber::new(&mesh).unwrap();
+        let (lo, hi) = mesh.bounds().unwrap();
+        let pad = (hi - lo) * 0.01;
+        let (v, e) = solid_volume_by_sampling(&wn, (lo - pad, hi + pad), 1_000_000, 11);
+        let var = e * e;
         let err = var.sqrt();
         let total = r.set.total_volume();
         let rel = (total - v).abs() / v;
         eprintln!(
             "{file}: path {:?}, fragments {total:.6e}, winding solid {v:.6e} ± {err:.1e}, \
-             relative difference {rel:.2e}; parts {:?}; holes {} filled, {:?} open",
+             relative difference {rel:.2e}; union {:?} ({:?}); parts {:?}; holes {} filled, \
+             {:?} open",
             r.report.path,
+            r.report.union,
+            r.report.union_skipped,
             r.report.parts,
             r.report.repair.as_ref().map_or(0, |x| x.holes_filled),
             r.report.repair.as_ref().map(|x| x.holes_left_open),

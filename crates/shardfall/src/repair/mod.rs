@@ -54,6 +54,7 @@ pub(crate) mod check;
 mod fill;
 mod pinch;
 mod surface;
+pub mod union;
 mod weld;
 
 use glam::{DVec3, Vec2, Vec3};
