@@ -243,34 +243,42 @@ impl Topology {
     pub fn closed_analysis(&self) -> Option<ClosedAnalysis> {
         let nv = self.welded_positions.len();
         let n = self.triangles.len();
-        // Half-edges by origin: `(to, 3 * triangle + corner)`.
+        let proper = |[a, b, c]: [u32; 3]| {
+            a != b && b != c && a != c && a != u32::MAX && b != u32::MAX && c != u32::MAX
+        };
+        // Half-edges by origin: `(to, 3 * triangle + corner)`. A counting sort that fills
+        // each bucket from its end, so the counts become the bucket starts in place: bucket
+        // `a` is `start[a]..start[a + 1]` afterwards. (The order inside a bucket does not
+        // matter below: every match is unique or the mesh is rejected.)
         let mut start = vec![0u32; nv + 1];
-        for (t, tri) in self.triangles.iter().enumerate() {
-            if self.is_proper(t) {
-                for &a in tri {
-                    start[a as usize + 1] += 1;
+        let mut half_edges = 0usize;
+        for &tri in &self.triangles {
+            if proper(tri) {
+                for a in tri {
+                    start[a as usize] += 1;
                 }
+                half_edges += 3;
             }
         }
         for v in 0..nv {
             start[v + 1] += start[v];
         }
-        let mut fill = start.clone();
-        let mut out = vec![(0u32, 0u32); start[nv] as usize];
-        for (t, tri) in self.triangles.iter().enumerate() {
-            if self.is_proper(t) {
+        let mut out = vec![(0u32, 0u32); half_edges];
+        for (t, &tri) in self.triangles.iter().enumerate() {
+            if proper(tri) {
                 for c in 0..3 {
                     let a = tri[c] as usize;
-                    out[fill[a] as usize] = (tri[(c + 1) % 3], 3 * t as u32 + c as u32);
-                    fill[a] += 1;
+                    start[a] -= 1;
+                    out[start[a] as usize] = (tri[(c + 1) % 3], 3 * t as u32 + c as u32);
                 }
             }
         }
-        drop(fill);
         // Pair every half-edge `a→b` with `a < b` with the one `b→a`; the pairing must use
         // every half-edge once (a second `a→b` finds its reverse taken, a lone `b→a` stays
-        // unpaired).
+        // unpaired). Each pairing sets two twins no other pairing sets, so every half-edge
+        // is paired exactly when there are half as many pairings as half-edges.
         let mut twin = vec![u32::MAX; 3 * n];
+        let mut pairs = 0usize;
         for a in 0..nv {
             for i in start[a] as usize..start[a + 1] as usize {
                 let (b, h) = out[i];
@@ -291,12 +299,11 @@ impl Topology {
                 }
                 twin[h as usize] = found;
                 twin[found as usize] = h;
+                pairs += 1;
             }
         }
-        for t in 0..n {
-            if self.is_proper(t) && twin[3 * t..3 * t + 3].contains(&u32::MAX) {
-                return None;
-            }
+        if 2 * pairs != half_edges {
+            return None;
         }
         let mut ids = vec![u32::MAX; n];
         let mut count = 0u32;
@@ -319,14 +326,13 @@ impl Topology {
             count += 1;
         }
         // A triangle whose twins across two edges are the same triangle is the reverse of
-        // it (that triangle holds b→a and c→b, so it is (a, c, b)).
+        // it (that triangle holds b→a and c→b, so it is (a, c, b)). The mesh is closed, so
+        // exactly the proper triangles have twins.
         let mut reversed_pairs = Vec::new();
         for t in 0..n {
-            if self.is_proper(t) {
-                let (u0, u1) = (twin[3 * t] / 3, twin[3 * t + 1] / 3);
-                if u0 == u1 {
-                    reversed_pairs.push(t as u32);
-                }
+            let (h0, h1) = (twin[3 * t], twin[3 * t + 1]);
+            if h0 != u32::MAX && h0 / 3 == h1 / 3 {
+                reversed_pairs.push(t as u32);
             }
         }
         Some(ClosedAnalysis {
