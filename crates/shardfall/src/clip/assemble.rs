@@ -19,7 +19,10 @@ enum Src {
 
 impl Cut<'_> {
     /// Builds the caps, then the fragments and their bonds.
-    pub(crate) fn finish(mut self) -> Result<(FragmentSet, FractureStats), FractureError> {
+    pub(crate) fn finish(
+        mut self,
+        scratch: &mut Scratch,
+    ) -> Result<(FragmentSet, FractureStats), FractureError> {
         let tc = std::time::Instant::now();
         // Surface triangles grouped by (cell, comp): a counting sort by cell (stable, so a
         // group keeps triangle order), then a stable sort by component inside each cell
@@ -97,18 +100,7 @@ impl Cut<'_> {
         let mut owner = [vec![u32::MAX; cap_tris], vec![u32::MAX; cap_tris]];
         let mut fragments = Vec::new();
         let mut dust = 0usize;
-        let np = self.pool.pos.len();
-        let mut scratch = Scratch {
-            parent: vec![0; np],
-            stamp: vec![0; np],
-            piece: vec![0; np],
-            out_idx: vec![0; np],
-            out_stamp: vec![0; np],
-            out_variant: vec![0; np],
-            orig_stamp: vec![0; self.mesh.positions.len()],
-            orig_idx: vec![0; self.mesh.positions.len()],
-            serial: 0,
-        };
+        scratch.prepare(self.pool.pos.len(), self.mesh.positions.len());
         let mut tris: Vec<(Src, [u32; 3])> = Vec::new();
         let mut piece_of: Vec<u32> = Vec::new();
         let mut members: Vec<u32> = Vec::new();
@@ -131,8 +123,10 @@ impl Cut<'_> {
                 next_side += 1;
             }
             // Pieces: triangles connected through shared vertices (union–find on pool ids).
-            scratch.serial += 1;
-            let g = scratch.serial;
+            // Stamps: one for the union–find, one for the roots, one per piece (the most a
+            // group takes is one per triangle plus two).
+            scratch.reserve_stamps(tris.len() as u32 + 2);
+            let g = scratch.next_stamp();
             for (_, v) in &tris {
                 for &x in v {
                     if scratch.stamp[x as usize] != g {
@@ -151,8 +145,7 @@ impl Cut<'_> {
             }
             // Pieces numbered by first triangle; `stamp` now marks roots seen (serial g + 1
             // is unused by any other vertex until the next group).
-            scratch.serial += 1;
-            let seen = scratch.serial;
+            let seen = scratch.next_stamp();
             piece_of.clear();
             let mut pieces = 0u32;
             for (_, v) in &tris {
@@ -167,18 +160,21 @@ impl Cut<'_> {
             if pieces > 1 {
                 pieces = merge_cavities(&tris, &mut piece_of, pieces, &self.pool.pos);
             }
-            // Triangles by piece (counting sort, stable).
+            // Triangles by piece (counting sort, stable; nothing to sort for one piece).
             piece_start.clear();
-            piece_start.resize(pieces as usize + 1, 0);
-            for &p in &piece_of {
-                piece_start[p as usize + 1] += 1;
-            }
-            for p in 0..pieces as usize {
-                piece_start[p + 1] += piece_start[p];
-            }
             members.clear();
-            members.resize(tris.len(), 0);
-            {
+            if pieces == 1 {
+                piece_start.extend([0, tris.len() as u32]);
+                members.extend(0..tris.len() as u32);
+            } else {
+                piece_start.resize(pieces as usize + 1, 0);
+                for &p in &piece_of {
+                    piece_start[p as usize + 1] += 1;
+                }
+                for p in 0..pieces as usize {
+                    piece_start[p + 1] += piece_start[p];
+                }
+                members.resize(tris.len(), 0);
                 let mut fill = piece_start.clone();
                 for (i, &p) in piece_of.iter().enumerate() {
                     members[fill[p as usize] as usize] = i as u32;
@@ -188,7 +184,7 @@ impl Cut<'_> {
             for p in 0..pieces as usize {
                 let members = &members[piece_start[p] as usize..piece_start[p + 1] as usize];
                 let index = fragments.len() as u32;
-                let (mesh, bounds) = self.piece_mesh(&tris, members, &caps, &mut scratch);
+                let (mesh, bounds) = self.piece_mesh(&tris, members, &caps, scratch);
                 let centre = (bounds.0 + bounds.1) * 0.5;
                 let mass = MassProperties::of_triangles(
                     &mesh.positions,
@@ -291,18 +287,50 @@ impl Cut<'_> {
         out.positions.reserve(expect);
         let mut normals: Vec<Vec3> = Vec::with_capacity(if has_normals { expect } else { 0 });
         let mut uvs: Vec<Vec2> = Vec::with_capacity(expect);
-        // A pool vertex rarely has two attribute variants in one piece (a UV seam on a cut
-        // edge); those go through the map.
+        // A pool vertex on a cap's rim has two attribute variants in one piece (the
+        // surface's and the cap's), which the scratch holds; a third (a UV seam on a cut
+        // edge, or a cell edge where two caps meet) goes through the map.
         let mut seams: FxMap<(u32, u64), u32> = FxMap::default();
-        sc.serial += 1;
-        let stamp = sc.serial;
+        let stamp = sc.next_stamp();
         let uv_scale = self.options.uv_scale;
+        let src_normals = src.normals.as_deref();
+        let src_uvs = src.uvs.as_deref();
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         // Planar UV axes of the cap side last seen (a cap's triangles come together).
         let mut cap_axes: Option<CapSide> = None;
         for &m in members {
             let (s, v) = tris[m as usize];
             let mut tri = [0u32; 3];
+            if let Src::Surf(i) = s {
+                let t = &self.surf[i as usize];
+                if t.attr == WHOLE {
+                    // A triangle copied whole: original corners only (the general path
+                    // below, without its per-corner dispatch).
+                    let orig = src.indices[t.source as usize];
+                    for k in 0..3 {
+                        let o = orig[k] as usize;
+                        tri[k] = if sc.orig_stamp[o] == stamp {
+                            sc.orig_idx[o]
+                        } else {
+                            let pos = self.pool.pos[v[k] as usize];
+                            out.positions.push(pos);
+                            lo = lo.min(pos);
+                            hi = hi.max(pos);
+                            if let Some(n) = src_normals {
+                                normals.push(n[o].normalize_or(Vec3::Y));
+                            }
+                            uvs.push(src_uvs.map_or(Vec2::ZERO, |u| u[o]));
+                            let id = (out.positions.len() - 1) as u32;
+                            sc.orig_stamp[o] = stamp;
+                            sc.orig_idx[o] = id;
+                            id
+                        };
+                    }
+                    out.indices.push(tri);
+                    out.surfaces.push(src.surfaces[t.source as usize]);
+                    continue;
+                }
+            }
             for k in 0..3 {
                 let pool = v[k];
                 let (variant, attr) = match s {
@@ -347,14 +375,16 @@ impl Cut<'_> {
                     }
                 };
                 let p = pool as usize;
-                let existing = if sc.out_stamp[p] == stamp {
-                    if sc.out_variant[p] == variant {
-                        Some(sc.out_idx[p])
-                    } else {
-                        seams.get(&(pool, variant)).copied()
-                    }
-                } else {
+                let existing = if sc.out_stamp[p] != stamp {
                     None
+                } else if sc.out_variant[p] == variant {
+                    Some(sc.out_idx[p])
+                } else if sc.out_stamp2[p] != stamp {
+                    None
+                } else if sc.out_variant2[p] == variant {
+                    Some(sc.out_idx2[p])
+                } else {
+                    seams.get(&(pool, variant)).copied()
                 };
                 let id = match existing {
                     Some(id) => id,
@@ -396,12 +426,16 @@ impl Cut<'_> {
                         }
                         uvs.push(uv);
                         let id = (out.positions.len() - 1) as u32;
-                        if sc.out_stamp[p] == stamp {
-                            seams.insert((pool, variant), id);
-                        } else {
+                        if sc.out_stamp[p] != stamp {
                             sc.out_stamp[p] = stamp;
                             sc.out_variant[p] = variant;
                             sc.out_idx[p] = id;
+                        } else if sc.out_stamp2[p] != stamp {
+                            sc.out_stamp2[p] = stamp;
+                            sc.out_variant2[p] = variant;
+                            sc.out_idx2[p] = id;
+                        } else {
+                            seams.insert((pool, variant), id);
                         }
                         id
                     }
@@ -430,8 +464,11 @@ struct CapSide {
     axes: (DVec3, DVec3),
 }
 
-/// Reusable arrays indexed by pool vertex, valid where their stamp matches.
-struct Scratch {
+/// Reusable arrays indexed by pool vertex, valid where their stamp matches. Kept by the
+/// [`Fracturer`](super::Fracturer) between calls: stamps only grow, so nothing needs
+/// clearing.
+#[derive(Default)]
+pub(crate) struct Scratch {
     parent: Vec<u32>,
     stamp: Vec<u32>,
     /// Piece of a union–find root.
@@ -439,10 +476,53 @@ struct Scratch {
     out_idx: Vec<u32>,
     out_stamp: Vec<u32>,
     out_variant: Vec<u64>,
+    /// A second variant of the same pool vertex.
+    out_idx2: Vec<u32>,
+    out_stamp2: Vec<u32>,
+    out_variant2: Vec<u64>,
     /// Output vertex of an input mesh vertex used with its own attributes.
     orig_stamp: Vec<u32>,
     orig_idx: Vec<u32>,
     serial: u32,
+}
+
+impl Scratch {
+    /// Room for `pool` pool vertices and `orig` input vertices.
+    fn prepare(&mut self, pool: usize, orig: usize) {
+        if self.stamp.len() < pool {
+            // New entries get stamp 0, which `next_stamp` never hands out.
+            self.parent.resize(pool, 0);
+            self.stamp.resize(pool, 0);
+            self.piece.resize(pool, 0);
+            self.out_idx.resize(pool, 0);
+            self.out_stamp.resize(pool, 0);
+            self.out_variant.resize(pool, 0);
+            self.out_idx2.resize(pool, 0);
+            self.out_stamp2.resize(pool, 0);
+            self.out_variant2.resize(pool, 0);
+        }
+        if self.orig_stamp.len() < orig {
+            self.orig_stamp.resize(orig, 0);
+            self.orig_idx.resize(orig, 0);
+        }
+    }
+
+    /// Makes sure `n` more stamps can be handed out before the serial wraps, resetting
+    /// every stamp when it would.
+    fn reserve_stamps(&mut self, n: u32) {
+        if self.serial.checked_add(n).is_none() {
+            self.stamp.fill(0);
+            self.out_stamp.fill(0);
+            self.out_stamp2.fill(0);
+            self.orig_stamp.fill(0);
+            self.serial = 0;
+        }
+    }
+
+    fn next_stamp(&mut self) -> u32 {
+        self.serial += 1;
+        self.serial
+    }
 }
 
 fn interp_normal(mesh: &Mesh, attr: Attr) -> Vec3 {

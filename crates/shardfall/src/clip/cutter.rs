@@ -133,6 +133,8 @@ pub struct Fracturer {
     stats: FractureStats,
     /// Most recently used last.
     complexes: Vec<std::sync::Arc<Complex>>,
+    /// Assembly buffers, reused between calls.
+    assembly: super::assemble::Scratch,
     /// Skip the edge report of a `NotClosed` error (its counts are then zero): callers
     /// that only test closedness on the way to repairing (`object`) do not pay for it.
     pub(crate) quiet_not_closed: bool,
@@ -236,7 +238,7 @@ impl Fracturer {
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();
-        let (set, stats) = cut.finish()?;
+        let (set, stats) = cut.finish(&mut self.assembly)?;
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
             let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
             let t5 = std::time::Instant::now();
