@@ -22,6 +22,7 @@ impl Cut<'_> {
     pub(crate) fn finish(
         mut self,
         scratch: &mut Scratch,
+        buffers: &mut super::cut::Buffers,
     ) -> Result<(FragmentSet, FractureStats), FractureError> {
         let tc = std::time::Instant::now();
         // Surface triangles grouped by (cell, comp): a counting sort by cell (stable, so a
@@ -253,6 +254,7 @@ impl Cut<'_> {
                 cells_touched += 1;
             }
         }
+        self.give_back(buffers);
         let stats = FractureStats {
             cells_touched,
             triangles_whole: self.whole,

@@ -32,7 +32,7 @@ pub(crate) struct Caps {
     pub failures: usize,
 }
 
-/// Items grouped by a dense key: a stable sort, so each key keeps insertion order.
+/// Items grouped by a dense key: a stable counting sort, so each key keeps insertion order.
 struct Grouped<T> {
     start: Vec<u32>,
     items: Vec<T>,
@@ -47,12 +47,16 @@ impl<T: Copy> Grouped<T> {
         for k in 0..keys {
             start[k + 1] += start[k];
         }
-        let mut sorted = list.to_vec();
-        sorted.sort_by_key(|x| x.0);
-        Grouped {
-            start,
-            items: sorted.into_iter().map(|x| x.1).collect(),
+        let mut items = Vec::with_capacity(list.len());
+        if let Some(&(_, first)) = list.first() {
+            items.resize(list.len(), first);
+            let mut fill = start.clone();
+            for &(k, x) in list {
+                items[fill[k as usize] as usize] = x;
+                fill[k as usize] += 1;
+            }
         }
+        Grouped { start, items }
     }
 
     fn get(&self, k: u32) -> &[T] {
@@ -108,8 +112,8 @@ impl Cut<'_> {
     /// surface triangle, ascending.
     pub(crate) fn build_caps(&mut self, touched: &[(u32, u32)]) -> Result<Caps, FractureError> {
         let mut ctx = CapCtx {
-            segs: Grouped::new(self.cx.faces.len(), &std::mem::take(&mut self.segs)),
-            crossings: Grouped::new(self.cx.edges.len(), &std::mem::take(&mut self.crossings)),
+            segs: Grouped::new(self.cx.faces.len(), &self.segs),
+            crossings: Grouped::new(self.cx.edges.len(), &self.crossings),
             winding: FxMap::default(),
             path: Vec::new(),
             directed: Vec::new(),

@@ -83,15 +83,15 @@ pub(crate) struct Pool {
 
 impl Pool {
     /// A pool whose first vertices are the welded mesh vertices: welded vertex `w` is pool
-    /// vertex `w`, so whole triangles need no lookup.
-    pub fn with_vertices(welded: &[DVec3]) -> Self {
+    /// vertex `w`, so whole triangles need no lookup. Reuses the storage of `map` and `pos`.
+    fn with_vertices(welded: &[DVec3], mut map: FxMap<Key, u32>, mut pos: Vec<DVec3>) -> Self {
         let n = welded.len();
-        let mut pos = Vec::with_capacity(n + n / 4);
+        map.clear();
+        map.reserve(n / 8);
+        pos.clear();
+        pos.reserve(n + n / 4);
         pos.extend_from_slice(welded);
-        Pool {
-            map: FxMap::with_capacity_and_hasher(n / 8, Default::default()),
-            pos,
-        }
+        Pool { map, pos }
     }
     pub fn get(&self, key: Key) -> Option<u32> {
         self.map.get(&key).copied()
@@ -192,6 +192,20 @@ pub(crate) struct Cut<'a> {
     scratch: ClipScratch,
 }
 
+/// Storage a [`Fracturer`](super::Fracturer) keeps between calls, so that a fracture
+/// does not regrow (and rehash) it from nothing: only capacity is kept, every buffer is
+/// cleared before use.
+#[derive(Default)]
+pub(crate) struct Buffers {
+    map: FxMap<Key, u32>,
+    pos: Vec<DVec3>,
+    surf: Vec<SurfTri>,
+    surf_attrs: Vec<[Attr; 3]>,
+    segs: Vec<(u32, Seg)>,
+    crossings: Vec<(u32, Crossing)>,
+    scratch: ClipScratch,
+}
+
 /// Buffers reused across triangles.
 #[derive(Default)]
 struct ClipScratch {
@@ -240,6 +254,7 @@ impl TriCtx {
 }
 
 impl<'a> Cut<'a> {
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         cx: &'a Complex,
         mesh: &'a Mesh,
@@ -248,6 +263,7 @@ impl<'a> Cut<'a> {
         grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
+        buffers: &mut Buffers,
     ) -> Result<Self, FractureError> {
         // Largest mesh coordinate, for the filters' error bounds.
         let reach = grid
@@ -269,6 +285,20 @@ impl<'a> Cut<'a> {
                 cell_f64.push([s * a, s * b, s * c, s * d, err]);
             }
         }
+        let Buffers {
+            map,
+            pos,
+            mut surf,
+            mut surf_attrs,
+            mut segs,
+            mut crossings,
+            scratch,
+        } = std::mem::take(buffers);
+        surf.clear();
+        surf.reserve(topo.triangles.len() + topo.triangles.len() / 4);
+        surf_attrs.clear();
+        segs.clear();
+        crossings.clear();
         Ok(Cut {
             cx,
             mesh,
@@ -279,19 +309,32 @@ impl<'a> Cut<'a> {
             vertex_cell: Vec::new(),
             comp_of_tri,
             comps,
-            pool: Pool::with_vertices(&topo.welded_positions),
-            surf: Vec::with_capacity(topo.triangles.len() + topo.triangles.len() / 4),
-            surf_attrs: Vec::new(),
-            segs: Vec::new(),
-            crossings: Vec::new(),
+            pool: Pool::with_vertices(&topo.welded_positions, map, pos),
+            surf,
+            surf_attrs,
+            segs,
+            crossings,
             clipped: 0,
             whole: 0,
             degenerate: 0,
             reversed_dropped: 0,
             cell_f64,
             cell_off,
-            scratch: ClipScratch::default(),
+            scratch,
         })
+    }
+
+    /// Hands the reusable storage back (at the end of a fracture).
+    pub fn give_back(&mut self, buffers: &mut Buffers) {
+        *buffers = Buffers {
+            map: std::mem::take(&mut self.pool.map),
+            pos: std::mem::take(&mut self.pool.pos),
+            surf: std::mem::take(&mut self.surf),
+            surf_attrs: std::mem::take(&mut self.surf_attrs),
+            segs: std::mem::take(&mut self.segs),
+            crossings: std::mem::take(&mut self.crossings),
+            scratch: std::mem::take(&mut self.scratch),
+        };
     }
 
     /// Classifies every welded vertex, then copies or clips every triangle.
@@ -568,11 +611,26 @@ impl<'a> Cut<'a> {
             }
             inside.clear();
             let (mut any_in, mut any_out) = (false, false);
-            for &v in pv.iter() {
-                let mut s = self.sign(ctx, v, cp.plane)?;
-                if cp.flip {
-                    s = -s;
-                }
+            for &pt in pv.iter() {
+                // A corner beyond the filter's bound has the sign of its `f64` value
+                // (already oriented out of the cell); anything else is decided exactly.
+                let s = match pt {
+                    PV::Corner(i) if v[i as usize].abs() > err => {
+                        if v[i as usize] > 0.0 {
+                            1
+                        } else {
+                            -1
+                        }
+                    }
+                    _ => {
+                        let s = self.sign(ctx, pt, cp.plane)?;
+                        if cp.flip {
+                            -s
+                        } else {
+                            s
+                        }
+                    }
+                };
                 inside.push(s < 0);
                 any_in |= s < 0;
                 any_out |= s > 0;

@@ -133,7 +133,8 @@ pub struct Fracturer {
     stats: FractureStats,
     /// Most recently used last.
     complexes: Vec<std::sync::Arc<Complex>>,
-    /// Assembly buffers, reused between calls.
+    /// Cutting and assembly buffers, reused between calls.
+    buffers: super::cut::Buffers,
     assembly: super::assemble::Scratch,
     /// Skip the edge report of a `NotClosed` error (its counts are then zero): callers
     /// that only test closedness on the way to repairing (`object`) do not pay for it.
@@ -233,12 +234,21 @@ impl Fracturer {
         }
         let count = group_cavities(&topo, &mut comp_of_tri, analysis.count);
         let components = (count, comp_of_tri);
-        let mut cut = Cut::new(&complex, mesh, &topo, components, grid, placement, options)?;
+        let mut cut = Cut::new(
+            &complex,
+            mesh,
+            &topo,
+            components,
+            grid,
+            placement,
+            options,
+            &mut self.buffers,
+        )?;
         cut.reversed_dropped = analysis.reversed_pairs.len();
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();
-        let (set, stats) = cut.finish(&mut self.assembly)?;
+        let (set, stats) = cut.finish(&mut self.assembly, &mut self.buffers)?;
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
             let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
             let t5 = std::time::Instant::now();
