@@ -15,5 +15,5 @@ mod cut;
 mod cutter;
 pub(crate) mod triangulate;
 
-pub(crate) use cut::FxMap;
+pub(crate) use cut::{FxHasher, FxMap};
 pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer};

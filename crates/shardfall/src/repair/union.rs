@@ -29,6 +29,13 @@
 //! union. The result is checked closed before it is returned.
 
 use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
+
+use crate::clip::FxHasher;
+
+/// Hash map and set with the cutter's fast deterministic hasher.
+type Map<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+type Set<K> = std::collections::HashSet<K, BuildHasherDefault<FxHasher>>;
 
 use glam::{DVec2, DVec3};
 use robust::{orient3d, Coord3D};
@@ -186,8 +193,8 @@ fn perturbed(mesh: &Mesh, comps: &[u32], attempt: u64, dist: f64) -> Mesh {
         surfaces: mesh.surfaces.clone(),
         materials: mesh.materials.clone(),
     };
-    let mut copy: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut offsets: HashMap<u32, DVec3> = HashMap::new();
+    let mut copy: Map<(u32, u32), u32> = Map::default();
+    let mut offsets: Map<u32, DVec3> = Map::default();
     for (t, tri) in mesh.indices.iter().enumerate() {
         let c = comps[t];
         let d = *offsets.entry(c).or_insert_with(|| {
@@ -255,7 +262,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
     // Vertices by position: a key names an edge by its end positions, so the two sides
     // of an attribute seam (two vertices at one position) share their crossing points.
     let canon: Vec<u32> = {
-        let mut first: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut first: Map<[u64; 3], u32> = Map::default();
         mesh.positions
             .iter()
             .enumerate()
@@ -295,7 +302,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
     cand.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
     // Crossings: segments, and the segments of every crossed triangle.
     let mut segments: Vec<Seg> = Vec::new();
-    let mut per_tri: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut per_tri: Map<u32, Vec<u32>> = Map::default();
     for i in 0..cand.len() {
         let t1 = cand[i].1 as usize;
         let b1 = boxes[t1];
@@ -321,7 +328,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
         }
     }
     report.crossing_pairs = segments.len();
-    let mut points: HashMap<P, DVec3> = HashMap::new();
+    let mut points: Map<P, DVec3> = Map::default();
     for seg in &segments {
         for k in seg.ends {
             points.entry(k).or_insert_with(|| pierce(mesh, k));
@@ -329,7 +336,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
     }
     // Triple points: two segments of one triangle, from two other components, crossing
     // inside it. Found from any of the three triangles, used by all three.
-    let pair_seg: HashMap<[u32; 2], u32> = segments
+    let pair_seg: Map<[u32; 2], u32> = segments
         .iter()
         .enumerate()
         .map(|(i, s)| (s.tris, i as u32))
@@ -351,14 +358,30 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
             }
         };
         let project = projection(mesh, t as usize);
-        for (x, &si) in list.iter().enumerate() {
-            for &sj in &list[x + 1..] {
-                let (oi, oj) = (other(si), other(sj));
+        let ends: Vec<[DVec2; 2]> = list
+            .iter()
+            .map(|&s| segments[s as usize].ends.map(|k| project(points[&k])))
+            .collect();
+        // A sweep over the projection's first axis: only segments whose boxes meet.
+        let boxes: Vec<(DVec2, DVec2)> = ends
+            .iter()
+            .map(|e| (e[0].min(e[1]), e[0].max(e[1])))
+            .collect();
+        let mut by_x: Vec<usize> = (0..list.len()).collect();
+        by_x.sort_by(|&a, &b| boxes[a].0.x.total_cmp(&boxes[b].0.x).then(a.cmp(&b)));
+        for (i, &x) in by_x.iter().enumerate() {
+            for &y in &by_x[i + 1..] {
+                if boxes[y].0.x > boxes[x].1.x {
+                    break;
+                }
+                if boxes[y].0.y > boxes[x].1.y || boxes[x].0.y > boxes[y].1.y {
+                    continue;
+                }
+                let (oi, oj) = (other(list[x]), other(list[y]));
                 if triangle_components[oi as usize] == triangle_components[oj as usize] {
                     continue;
                 }
-                let e = |s: u32| segments[s as usize].ends.map(|k| project(points[&k]));
-                if segments_cross(e(si), e(sj))? {
+                if segments_cross(ends[x], ends[y])? {
                     let mut ids = [t, oi, oj];
                     ids.sort_unstable();
                     triples.insert(ids);
@@ -413,9 +436,9 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
         materials: mesh.materials.clone(),
     };
     let mut face_comp: Vec<u32> = Vec::with_capacity(n);
-    let mut new_vertex: HashMap<(P, u32), u32> = HashMap::new();
+    let mut new_vertex: Map<(P, u32), u32> = Map::default();
     // Intersection edges (output vertex pairs, lower first): regions do not cross them.
-    let mut curve: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    let mut curve: Set<(u32, u32)> = Set::default();
     let split = crossed;
     let is_split = {
         let mut v = vec![false; n];
@@ -473,7 +496,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
     // intersection curve.
     let nf = out.indices.len();
     let mut parent = union_find::singletons(nf);
-    let mut first_of_edge: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut first_of_edge: Map<(u32, u32), u32> = Map::default();
     for (f, tri) in out.indices.iter().enumerate() {
         if !taking[face_comp[f] as usize] {
             continue;
@@ -500,7 +523,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
         let [a, b, c] = out.indices[f].map(|i| out.positions[i as usize]);
         (b - a).cross(c - a).length()
     };
-    let mut region_faces: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut region_faces: Map<u32, Vec<u32>> = Map::default();
     for f in 0..nf {
         if taking[face_comp[f] as usize] {
             let r = union_find::find(&mut parent, f as u32);
@@ -519,15 +542,11 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
     for (_, faces) in &regions {
         let comp = face_comp[faces[0] as usize] as usize;
         comp_regions[comp] += 1;
-        let mut order = faces.clone();
-        order.sort_by(|&x, &y| {
-            area(y as usize)
-                .total_cmp(&area(x as usize))
-                .then(x.cmp(&y))
-        });
+        let mut order: Vec<(f64, u32)> = faces.iter().map(|&f| (area(f as usize), f)).collect();
+        order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
         let mut decided = None;
         let mut last = 0.0;
-        for &f in order.iter().take(8) {
+        for &(_, f) in order.iter().take(8) {
             let [a, b, c] = out.indices[f as usize].map(|i| out.positions[i as usize]);
             let p = (a + b + c) / 3.0;
             let mut w = 0.0;
@@ -890,14 +909,14 @@ fn retriangulate(
     canon: &[u32],
     t: usize,
     segs: &[[P; 2]],
-    points: &HashMap<P, DVec3>,
+    points: &Map<P, DVec3>,
 ) -> Result<Faces, UnionError> {
     let tri = mesh.indices[t];
     let corners = tri.map(|i| mesh.positions[i as usize]);
     let project = projection(mesh, t);
     let mut vertices: Vec<Vertex> = tri.iter().map(|&i| Vertex::Corner(i)).collect();
     let mut pos: Vec<DVec3> = corners.to_vec();
-    let mut index_of: HashMap<P, u32> = HashMap::new();
+    let mut index_of: Map<P, u32> = Map::default();
     let mut keys: Vec<P> = segs.iter().flatten().copied().collect();
     keys.sort_unstable();
     keys.dedup();
@@ -943,7 +962,7 @@ fn retriangulate(
         }
         handles.push(h);
     }
-    let mut boundary: std::collections::HashSet<(usize, usize)> = std::collections::HashSet::new();
+    let mut boundary: Set<(usize, usize)> = Set::default();
     let constrain = |cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
                      a: u32,
                      b: u32|
@@ -1021,7 +1040,7 @@ fn retriangulate(
 
 /// Component `c` of `mesh` as a mesh of its own (positions only).
 fn component_mesh(mesh: &Mesh, comps: &[u32], c: u32) -> Mesh {
-    let mut remap: HashMap<u32, u32> = HashMap::new();
+    let mut remap: Map<u32, u32> = Map::default();
     let mut positions = Vec::new();
     let mut indices = Vec::new();
     for (t, tri) in mesh.indices.iter().enumerate() {
