@@ -11,8 +11,8 @@
 //!   the bottom); the closed path fractures the same buildings repaired beforehand.
 //! - `teapot` (`problem/teapot_open.stl`) and `overlapping`
 //!   (`problem/boolean_overlapping.glb`, its 28 nodes as one object): closed parts that
-//!   cross, united before the cut (`repair::union`); the closed path cuts the repaired
-//!   parts as they are, overlaps and all.
+//!   cross, united before the cut (`repair::union`); the closed path cuts that union
+//!   (computed beforehand).
 //!
 //! Before the criterion groups, each case is also run 11 times and the median share of
 //! each stage (from `ObjectReport::timings_ms`) is printed.
@@ -29,6 +29,7 @@ use shardfall::mesh::{io, Mesh};
 use shardfall::object::{fracture_object, ObjectOptions, ObjectTimings};
 use shardfall::pattern::{Pattern, SitePacking};
 use shardfall::placement::Placement;
+use shardfall::repair::union::union_crossing_components;
 use shardfall::repair::{repair_object, RepairOptions};
 
 fn data_dir() -> Option<PathBuf> {
@@ -123,9 +124,12 @@ fn main() {
             .objects
             .iter()
             .map(|(name, m)| {
-                repair_object(name, m, &RepairOptions::default())
-                    .unwrap()
-                    .mesh
+                let r = repair_object(name, m, &RepairOptions::default()).unwrap();
+                // Crossing parts: their union, the closed solid the open path cuts.
+                match union_crossing_components(&r.mesh, &r.triangle_components) {
+                    Ok(Some(u)) => u.mesh,
+                    _ => r.mesh,
+                }
             })
             .collect();
         let triangles: usize = case.objects.iter().map(|o| o.1.triangle_count()).sum();
