@@ -20,7 +20,10 @@ Modes:
       Times shardfall (the CLI's `timings_ms.fracture`, the cut with the pattern's complex
       built; `prepare` is reported beside it) and manifold3d on the
       benchmark cases (see BENCH_MESHES and BENCH_CELLS), median of --runs runs,
-      and writes the results as JSON.
+      and writes the results as JSON. When the `fracture_timing` example is built
+      beside the CLI, the same cut in a warm process (median of 20, complex cached) is
+      timed too: manifold3d runs warm in this process, so that is the like-for-like
+      figure.
 
 Cell planes: a plane with `neighbor = j >= 0` is taken as the perpendicular bisector
 of sites i and j (across the grain for wood: z dropped), which is what shardfall's
@@ -33,6 +36,7 @@ import os
 import shutil
 import statistics
 import struct
+import re
 import subprocess
 import sys
 import tempfile
@@ -224,6 +228,13 @@ def find_cli(given):
     raise SystemExit("shardfall binary not found: build it (cargo build --release -p shardfall-cli) or pass --cli")
 
 
+def find_timing(cli):
+    """The `fracture_timing` example beside the CLI binary (built by
+    `cargo build --release --example fracture_timing -p shardfall`), if present."""
+    exe = Path(cli).parent / "examples" / "fracture_timing"
+    return str(exe) if exe.exists() else None
+
+
 def bench(args):
     cli = find_cli(args.cli)
     data = Path(args.data) if args.data else Path(os.environ.get("SHARDFALL_DATA", ROOT.parent / "shared" / "data"))
@@ -258,6 +269,15 @@ def bench(args):
                     report = json.loads(report_path.read_text())
                     ours.append(report["timings_ms"]["fracture"])
                     prep.append(report["timings_ms"].get("prepare", 0.0))
+                # The same cut in a warm process (complex cached, buffers grown), as a
+                # program that fractures more than once runs it; manifold3d below is
+                # timed warm too.
+                warm = None
+                timing = find_timing(cli)
+                if timing:
+                    out = run([timing, path, str(cells)])
+                    found = re.search(r"median ([0-9.]+) ms", out)
+                    warm = float(found.group(1)) if found else None
                 pattern = json.loads(pattern_path.read_text())
                 theirs = []
                 for _ in range(args.runs):
@@ -271,12 +291,14 @@ def bench(args):
                     "fragments": len(report["fragments"]),
                     "shardfall_ms": statistics.median(ours),
                     "shardfall_prepare_ms": statistics.median(prep),
+                    "shardfall_warm_ms": warm,
                     "manifold3d_ms": statistics.median(theirs),
                     "runs": args.runs,
                 }
                 results.append(row)
                 print(
-                    f"{name:>15} {cells:>4} cells: shardfall {row['shardfall_ms']:9.1f} ms (+{row['shardfall_prepare_ms']:.1f} prepare), "
+                    f"{name:>15} {cells:>4} cells: shardfall {row['shardfall_ms']:9.1f} ms (+{row['shardfall_prepare_ms']:.1f} prepare; "
+                    f"warm {warm if warm is not None else float('nan'):.2f} ms), "
                     f"manifold3d {row['manifold3d_ms']:9.1f} ms ({row['fragments']} fragments)",
                     flush=True,
                 )
