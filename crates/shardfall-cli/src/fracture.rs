@@ -62,6 +62,10 @@ pub struct FractureArgs {
     /// Do not repair: solid objects must then be closed.
     #[arg(long)]
     no_repair: bool,
+    /// Unite crossing closed parts of objects that are closed as they come (objects that
+    /// repair closes are always united); without it closed input gives the plain cut.
+    #[arg(long)]
+    unite_closed: bool,
     /// Print per object the path taken, the repair summary and the parts.
     #[arg(long)]
     text: bool,
@@ -178,6 +182,7 @@ fn object_options(
     let mut options = ObjectOptions::default()
         .with_mode(mode)
         .with_repair(!a.no_repair)
+        .with_unite_closed_input(a.unite_closed)
         .with_fracture(FractureOptions::default().with_density(density));
     options.thickness = thickness;
     Ok(options)

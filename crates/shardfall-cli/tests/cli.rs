@@ -216,6 +216,66 @@ fn fracture_a_box_with_negative_coordinates() {
     assert_eq!(doc["placement"]["scale"], 0.8);
 }
 
+/// Two crossing boxes in one node: cut as they are by default (the overlap counts
+/// twice), their union with `--unite-closed` (the report says so).
+#[test]
+fn unite_closed_unites_crossing_parts() {
+    let dir = TempDir::new("cli-unite");
+    let path = dir.path("crossing.glb");
+    let mut mesh = primitives::box_at(DVec3::ZERO, DVec3::splat(2.0));
+    mesh.append(&primitives::box_at(
+        DVec3::new(1.0, 0.7, 0.4),
+        DVec3::new(3.0, 2.9, 2.6),
+    ));
+    io::write_glb(
+        &path,
+        &[OutputNode {
+            name: "crossing".into(),
+            mesh,
+            extras: Value::Null,
+            attributes: Default::default(),
+        }],
+    )
+    .unwrap();
+    let total = |extra: &[&str]| {
+        let report = dir.str("r.json");
+        let mut args = vec![
+            "fracture",
+            path.to_str().unwrap(),
+            "--material",
+            "concrete",
+            "--cells",
+            "16",
+            "--at",
+            "1.5,1.5,1.5",
+            "--radius",
+            "1.5",
+            "--out",
+        ];
+        let glb = dir.str("o.glb");
+        args.push(&glb);
+        args.push("--report");
+        args.push(&report);
+        args.extend_from_slice(extra);
+        assert_ok(&shardfall(&args));
+        let doc = read_json(Path::new(&report));
+        let v: f64 = doc["fragments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["volume"].as_f64().unwrap())
+            .sum();
+        (v, doc["objects"][0]["report"]["union"].clone())
+    };
+    let (plain, none) = total(&[]);
+    // The glb holds f32 positions: 0.7, 2.9 and the like are off by ~1e-8.
+    assert!((plain - (8.0 + 9.68)).abs() < 1e-5, "{plain}");
+    assert!(none.is_null());
+    let (united, union) = total(&["--unite-closed"]);
+    assert!((united - 15.6).abs() < 1e-5, "{united}");
+    assert_eq!(union["components"], 2);
+}
+
 #[test]
 fn fracture_with_a_pattern_file_and_density() {
     let dir = TempDir::new("cli-patternfile");

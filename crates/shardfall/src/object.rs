@@ -88,6 +88,10 @@ pub struct ObjectOptions {
     pub repair_options: RepairOptions,
     /// Grid cells along the longest side of the winding-number closure.
     pub closure_resolution: usize,
+    /// Unite crossing closed parts of input that is closed as it comes (off by default,
+    /// so closed input gives exactly [`Fracturer::fracture`]'s fragments). Input that
+    /// repair closed is always united.
+    pub unite_closed_input: bool,
     /// Options of each fracture.
     pub fracture: FractureOptions,
 }
@@ -100,12 +104,21 @@ impl Default for ObjectOptions {
             repair: true,
             repair_options: RepairOptions::default(),
             closure_resolution: 64,
+            unite_closed_input: false,
             fracture: FractureOptions::default(),
         }
     }
 }
 
 impl ObjectOptions {
+    /// With crossing closed parts of closed input united (see
+    /// [`ObjectOptions::unite_closed_input`]).
+    #[must_use]
+    pub fn with_unite_closed_input(mut self, unite: bool) -> Self {
+        self.unite_closed_input = unite;
+        self
+    }
+
     /// With this mode.
     #[must_use]
     pub fn with_mode(mut self, mode: Mode) -> Self {
@@ -508,13 +521,15 @@ impl Run<'_> {
         mesh: &Mesh,
         report: &mut ObjectReport,
     ) -> Result<FragmentSet, ObjectError> {
-        // 0. Closed parts that cross each other: their union, so the overlap counts once
-        // (a closed mesh whose parts do not cross goes on as it is).
-        if let Some((count, comps)) = Topology::new(mesh).closed_components() {
-            if count > 1 {
-                if let Some(set) = self.united(object, mesh, &comps, report)? {
-                    report.path = Path::Direct;
-                    return Ok(set);
+        // 0. On request, closed parts that cross each other: their union, so the overlap
+        // counts once (a closed mesh whose parts do not cross goes on as it is).
+        if self.options.unite_closed_input {
+            if let Some((count, comps)) = Topology::new(mesh).closed_components() {
+                if count > 1 {
+                    if let Some(set) = self.united(object, mesh, &comps, report)? {
+                        report.path = Path::Direct;
+                        return Ok(set);
+                    }
                 }
             }
         }

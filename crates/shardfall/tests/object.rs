@@ -173,14 +173,15 @@ fn shell_mode_hollows_a_closed_box() {
     );
 }
 
-/// Two boxes that cross each other (a self-intersecting object): their union is
-/// fractured, so the overlap counts once. The boxes' corners lie exactly on each other's
+/// Two boxes that cross each other (a self-intersecting object), united on request:
+/// their union is fractured, so the overlap counts once. The boxes' corners lie exactly on each other's
 /// face diagonals, so the union moves each part by a tiny offset first.
 #[test]
 fn intersecting_parts_are_united_before_fracture() {
     let mut m = primitives::box_at(DVec3::ZERO, DVec3::splat(2.0));
     m.append(&primitives::box_at(DVec3::splat(1.0), DVec3::splat(3.0)));
-    let (set, report) = run(&m, &ObjectOptions::default()).unwrap();
+    let options = ObjectOptions::default().with_unite_closed_input(true);
+    let (set, report) = run(&m, &options).unwrap();
     assert!(!set.fragments.is_empty());
     let union = report.union.as_ref().expect("united");
     assert!(
@@ -189,6 +190,71 @@ fn intersecting_parts_are_united_before_fracture() {
     );
     // 8 + 8 − 1, up to the offsets' effect on the overlap.
     assert!((set.total_volume() - 15.0).abs() < 1e-3, "{report:?}");
+}
+
+/// A closed file of crossing parts: as it comes, the core fracture bit for bit (parts
+/// overlap); with `unite_closed_input`, their union, whose volume is the whole file's
+/// winding-number solid.
+#[test]
+fn closed_crossing_parts_are_united_on_request() {
+    let Some(dir) = data_dir() else {
+        eprintln!("skipping: shared data not found (set SHARDFALL_DATA)");
+        return;
+    };
+    let path = dir.join("problem/rabbit_intersecting_parts.obj");
+    if !path.exists() {
+        eprintln!("skipping: {} not found", path.display());
+        return;
+    }
+    let mesh = io::load_merged(&path).unwrap();
+    let (pattern, placement) = (concrete(), placement_at_centre(&mesh));
+    let core = Fracturer::new()
+        .fracture(&mesh, &pattern, &placement, &FractureOptions::default())
+        .unwrap();
+    let mut fracturer = Fracturer::new();
+    let plain = fracture_object(
+        &mut fracturer,
+        "rabbit",
+        &mesh,
+        &pattern,
+        &placement,
+        &ObjectOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(plain.report.path, Path::Direct);
+    assert!(plain.report.union.is_none());
+    assert_eq!(plain.set.fragments.len(), core.fragments.len());
+    for (a, b) in plain.set.fragments.iter().zip(&core.fragments) {
+        assert_eq!(a.mesh, b.mesh);
+    }
+    let united = fracture_object(
+        &mut fracturer,
+        "rabbit",
+        &mesh,
+        &pattern,
+        &placement,
+        &ObjectOptions::default().with_unite_closed_input(true),
+    )
+    .unwrap();
+    check_set("rabbit", &united.set, &united.report);
+    assert!(
+        united.report.union.is_some(),
+        "{:?}",
+        united.report.union_skipped
+    );
+    let wn = WindingNumber::new(&mesh).unwrap();
+    let (lo, hi) = mesh.bounds().unwrap();
+    let pad = (hi - lo) * 0.01;
+    let (v, err) = solid_volume_by_sampling(&wn, (lo - pad, hi + pad), 1_000_000, 11);
+    let total = united.set.total_volume();
+    assert!(
+        (total - v).abs() <= 1e-3 * v + 3.0 * err,
+        "{total} vs {v} ± {err}"
+    );
+    assert!(
+        plain.set.total_volume() > total + 1e-3 * v,
+        "the overlap counts once"
+    );
 }
 
 /// A sphere with a hole too large for the repair options (at most 3 edges): the part
@@ -449,7 +515,6 @@ fn open_real_meshes_keep_the_winding_number_volume() {
         "problem/bunny_trimesh_defects.ply",
         "problem/capsule_degenerate.obj",
         "problem/boolean_overlapping.glb",
-        "problem/rabbit_intersecting_parts.obj",
     ];
     let mut fracturer = Fracturer::new();
     for file in files {
