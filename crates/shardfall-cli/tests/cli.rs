@@ -64,8 +64,20 @@ fn read_json(path: &Path) -> Value {
 /// Fractures `input` with a generated concrete pattern and checks the output file and
 /// report against each other and against the invariants; returns the report.
 fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius: &str) -> Value {
+    fracture_and_check_with(dir, input, cells, at, radius, &[])
+}
+
+/// [`fracture_and_check`] with more flags.
+fn fracture_and_check_with(
+    dir: &TempDir,
+    input: &Path,
+    cells: &str,
+    at: &str,
+    radius: &str,
+    extra: &[&str],
+) -> Value {
     let (glb, report) = (dir.str("out.glb"), dir.str("report.json"));
-    let out = shardfall(&[
+    let mut args = vec![
         "fracture",
         input.to_str().unwrap(),
         "--material",
@@ -82,7 +94,9 @@ fn fracture_and_check(dir: &TempDir, input: &Path, cells: &str, at: &str, radius
         &glb,
         "--report",
         &report,
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let out = shardfall(&args);
     assert_ok(&out);
     assert!(
         stdout(&out).contains("fragments"),
@@ -238,27 +252,7 @@ fn unite_closed_unites_crossing_parts() {
     )
     .unwrap();
     let total = |extra: &[&str]| {
-        let report = dir.str("r.json");
-        let mut args = vec![
-            "fracture",
-            path.to_str().unwrap(),
-            "--material",
-            "concrete",
-            "--cells",
-            "16",
-            "--at",
-            "1.5,1.5,1.5",
-            "--radius",
-            "1.5",
-            "--out",
-        ];
-        let glb = dir.str("o.glb");
-        args.push(&glb);
-        args.push("--report");
-        args.push(&report);
-        args.extend_from_slice(extra);
-        assert_ok(&shardfall(&args));
-        let doc = read_json(Path::new(&report));
+        let doc = fracture_and_check_with(&dir, &path, "16", "1.5,1.5,1.5", "1.5", extra);
         let v: f64 = doc["fragments"]
             .as_array()
             .unwrap()

@@ -362,62 +362,62 @@ impl Repaired {
     /// materials of the whole.
     #[must_use]
     pub fn component_meshes(&self) -> Vec<Mesh> {
-        let count = self
-            .triangle_components
-            .iter()
-            .map(|&c| c as usize + 1)
-            .max()
-            .unwrap_or(0);
-        let m = &self.mesh;
-        let mut out: Vec<Mesh> = (0..count)
-            .map(|_| Mesh {
-                positions: Vec::new(),
-                normals: m.normals.as_ref().map(|_| Vec::new()),
-                uvs: m.uvs.as_ref().map(|_| Vec::new()),
-                indices: Vec::new(),
-                surfaces: Vec::new(),
-                materials: m.materials.clone(),
-            })
-            .collect();
-        // Vertices in order of first use per component (linear in the mesh size, however
-        // many components: a tree's leaf cards are hundreds).
-        // Triangles grouped by component (counting sort, stable), so that each
-        // component's vertex numbering is settled before the next one starts.
-        let mut start = vec![0usize; count + 1];
-        for &c in &self.triangle_components {
-            start[c as usize + 1] += 1;
-        }
-        for c in 0..count {
-            start[c + 1] += start[c];
-        }
-        let mut order = vec![0usize; self.triangle_components.len()];
-        for (t, &c) in self.triangle_components.iter().enumerate() {
-            order[start[c as usize]] = t;
-            start[c as usize] += 1;
-        }
-        let mut local = vec![(u32::MAX, 0u32); m.positions.len()];
-        for t in order {
-            let c = self.triangle_components[t];
-            let part = &mut out[c as usize];
-            let tri = m.indices[t].map(|v| {
-                let slot = &mut local[v as usize];
-                if slot.0 != c {
-                    *slot = (c, part.positions.len() as u32);
-                    part.positions.push(m.positions[v as usize]);
-                    if let (Some(dst), Some(src)) = (part.normals.as_mut(), m.normals.as_ref()) {
-                        dst.push(src[v as usize]);
-                    }
-                    if let (Some(dst), Some(src)) = (part.uvs.as_mut(), m.uvs.as_ref()) {
-                        dst.push(src[v as usize]);
-                    }
-                }
-                slot.1
-            });
-            part.indices.push(tri);
-            part.surfaces.push(m.surfaces[t]);
-        }
-        out
+        split_by_group(&self.mesh, &self.triangle_components)
     }
+}
+
+/// One mesh per group of triangles (`group[t]` for triangle `t`, groups `0..=max`), each
+/// with the attributes and materials of the whole and its vertices in order of first use.
+/// Linear in the mesh size however many groups there are (a tree's leaf cards are
+/// hundreds).
+pub(crate) fn split_by_group(m: &Mesh, group: &[u32]) -> Vec<Mesh> {
+    let count = group.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+    let mut out: Vec<Mesh> = (0..count)
+        .map(|_| Mesh {
+            positions: Vec::new(),
+            normals: m.normals.as_ref().map(|_| Vec::new()),
+            uvs: m.uvs.as_ref().map(|_| Vec::new()),
+            indices: Vec::new(),
+            surfaces: Vec::new(),
+            materials: m.materials.clone(),
+        })
+        .collect();
+    // Triangles grouped (counting sort, stable), so that each group's vertex numbering
+    // is settled before the next one starts.
+    let mut start = vec![0usize; count + 1];
+    for &c in group {
+        start[c as usize + 1] += 1;
+    }
+    for c in 0..count {
+        start[c + 1] += start[c];
+    }
+    let mut order = vec![0usize; group.len()];
+    for (t, &c) in group.iter().enumerate() {
+        order[start[c as usize]] = t;
+        start[c as usize] += 1;
+    }
+    let mut local = vec![(u32::MAX, 0u32); m.positions.len()];
+    for t in order {
+        let c = group[t];
+        let part = &mut out[c as usize];
+        let tri = m.indices[t].map(|v| {
+            let slot = &mut local[v as usize];
+            if slot.0 != c {
+                *slot = (c, part.positions.len() as u32);
+                part.positions.push(m.positions[v as usize]);
+                if let (Some(dst), Some(src)) = (part.normals.as_mut(), m.normals.as_ref()) {
+                    dst.push(src[v as usize]);
+                }
+                if let (Some(dst), Some(src)) = (part.uvs.as_mut(), m.uvs.as_ref()) {
+                    dst.push(src[v as usize]);
+                }
+            }
+            slot.1
+        });
+        part.indices.push(tri);
+        part.surfaces.push(m.surfaces[t]);
+    }
+    out
 }
 
 /// Repairs `mesh` (named `"mesh"` in errors); see [`repair_object`].

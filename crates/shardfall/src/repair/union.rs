@@ -532,9 +532,7 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
     }
     let mut regions: Vec<(u32, Vec<u32>)> = region_faces.into_iter().collect();
     regions.sort_unstable_by_key(|r| r.0);
-    let parts: Vec<Option<Mesh>> = (0..ncomp)
-        .map(|c| taking[c].then(|| component_mesh(mesh, triangle_components, c as u32)))
-        .collect();
+    let parts = super::split_by_group(mesh, triangle_components);
     let mut windings: Vec<Option<WindingNumber>> = (0..ncomp).map(|_| None).collect();
     let mut keep = vec![true; nf];
     let mut comp_regions = vec![0usize; ncomp];
@@ -557,8 +555,8 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
                 let wn = match &windings[o] {
                     Some(wn) => wn,
                     None => {
-                        let part = parts[o].as_ref().ok_or(UnionError::NotClosed)?;
-                        let wn = WindingNumber::new(part).map_err(|_| UnionError::NotClosed)?;
+                        let wn =
+                            WindingNumber::new(&parts[o]).map_err(|_| UnionError::NotClosed)?;
                         windings[o].insert(wn)
                     }
                 };
@@ -585,33 +583,12 @@ fn unite(mesh: &Mesh, triangle_components: &[u32]) -> Result<Option<United>, Uni
         return Ok(None);
     }
     report.triangles_dropped = keep.iter().filter(|&&k| !k).count();
-    let mut kept = Mesh {
-        positions: Vec::new(),
-        normals: out.normals.as_ref().map(|_| Vec::new()),
-        uvs: out.uvs.as_ref().map(|_| Vec::new()),
-        indices: Vec::new(),
-        surfaces: Vec::new(),
-        materials: out.materials.clone(),
-    };
-    let mut remap = vec![u32::MAX; out.positions.len()];
-    for (f, _) in keep.iter().enumerate().filter(|k| *k.1) {
-        let tri = out.indices[f].map(|v| {
-            let slot = &mut remap[v as usize];
-            if *slot == u32::MAX {
-                *slot = kept.positions.len() as u32;
-                kept.positions.push(out.positions[v as usize]);
-                if let (Some(d), Some(s)) = (kept.normals.as_mut(), out.normals.as_ref()) {
-                    d.push(s[v as usize]);
-                }
-                if let (Some(d), Some(s)) = (kept.uvs.as_mut(), out.uvs.as_ref()) {
-                    d.push(s[v as usize]);
-                }
-            }
-            *slot
-        });
-        kept.indices.push(tri);
-        kept.surfaces.push(out.surfaces[f]);
-    }
+    let mut kept = out;
+    let mut k = keep.iter();
+    kept.indices.retain(|_| *k.next().unwrap_or(&false));
+    let mut k = keep.iter();
+    kept.surfaces.retain(|_| *k.next().unwrap_or(&false));
+    kept.compact();
     if kept.indices.is_empty() || Topology::new(&kept).closed_analysis().is_none() {
         return Err(UnionError::NotClosed);
     }
@@ -1036,23 +1013,4 @@ fn retriangulate(
         .collect();
     tris.sort_unstable();
     Ok(Faces { vertices, tris })
-}
-
-/// Component `c` of `mesh` as a mesh of its own (positions only).
-fn component_mesh(mesh: &Mesh, comps: &[u32], c: u32) -> Mesh {
-    let mut remap: Map<u32, u32> = Map::default();
-    let mut positions = Vec::new();
-    let mut indices = Vec::new();
-    for (t, tri) in mesh.indices.iter().enumerate() {
-        if comps[t] != c {
-            continue;
-        }
-        indices.push(tri.map(|v| {
-            *remap.entry(v).or_insert_with(|| {
-                positions.push(mesh.positions[v as usize]);
-                (positions.len() - 1) as u32
-            })
-        }));
-    }
-    Mesh::new(positions, indices)
 }
