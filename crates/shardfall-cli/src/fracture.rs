@@ -66,6 +66,10 @@ pub struct FractureArgs {
     /// repair closes are always united); without it closed input gives the plain cut.
     #[arg(long)]
     unite_closed: bool,
+    /// Leave hole patches on curved loops flat on their loop instead of refining them
+    /// and moving them onto the ½ level of the surface's winding number.
+    #[arg(long)]
+    no_fit_holes: bool,
     /// Print per object the path taken, the repair summary and the parts.
     #[arg(long)]
     text: bool,
@@ -183,6 +187,9 @@ fn object_options(
         .with_mode(mode)
         .with_repair(!a.no_repair)
         .with_unite_closed_input(a.unite_closed)
+        .with_repair_options(
+            shardfall::repair::RepairOptions::default().with_fit_holes(!a.no_fit_holes),
+        )
         .with_fracture(FractureOptions::default().with_density(density));
     options.thickness = thickness;
     Ok(options)

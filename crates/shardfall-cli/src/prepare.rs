@@ -35,6 +35,10 @@ pub struct PrepareArgs {
     /// Also fill loops that look like the border of a sheet (a card, a single wall).
     #[arg(long)]
     fill_sheets: bool,
+    /// Leave patches on curved loops flat on their loop instead of refining them and
+    /// moving them onto the ½ level of the surface's winding number.
+    #[arg(long)]
+    no_fit_holes: bool,
 }
 
 fn tolerance(s: &str) -> Result<f64, String> {
@@ -68,7 +72,8 @@ pub fn run(a: &PrepareArgs) -> anyhow::Result<()> {
         .with_weld_tolerance(a.weld_tolerance)
         .with_fill_holes(!a.no_fill_holes)
         .with_max_hole_edges(a.max_hole_edges)
-        .with_fill_sheets(a.fill_sheets);
+        .with_fill_sheets(a.fill_sheets)
+        .with_fit_holes(!a.no_fit_holes);
 
     let start = Instant::now();
     let mut out = Vec::with_capacity(nodes.len());
@@ -113,6 +118,7 @@ pub fn run(a: &PrepareArgs) -> anyhow::Result<()> {
                 "weld_tolerance": opts.weld_tolerance,
                 "fill_holes": opts.fill_holes,
                 "max_hole_edges": max_hole_edges,
+                "fit_holes": opts.fit_holes,
             },
             "nodes": reports,
             "timings_ms": { "load": load_ms, "repair": repair_ms, "write": write_ms },

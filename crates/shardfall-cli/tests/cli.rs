@@ -270,6 +270,42 @@ fn unite_closed_unites_crossing_parts() {
     assert_eq!(union["components"], 2);
 }
 
+/// A sphere missing its top fifth: the hole's patch is fitted to the winding number
+/// by default (interior vertices, less volume than the flat lid), kept flat with
+/// `--no-fit-holes`; both fracture into checked fragments.
+#[test]
+fn curved_holes_are_fitted_unless_asked_not_to() {
+    let dir = TempDir::new("cli-fit");
+    let sphere = primitives::icosphere(4, 1.0);
+    let keep: Vec<usize> = (0..sphere.triangle_count())
+        .filter(|&t| sphere.triangle(t).iter().all(|p| p.y < 0.6))
+        .collect();
+    let mut open = sphere.clone();
+    open.indices = keep.iter().map(|&t| sphere.indices[t]).collect();
+    open.surfaces = keep.iter().map(|&t| sphere.surfaces[t]).collect();
+    open.compact();
+    let path = write_nodes(&dir, "open_sphere.glb", vec![("open", open, Value::Null)]);
+    let run = |extra: &[&str]| {
+        let doc = fracture_and_check_with(&dir, &path, "16", "0,0,0", "1.2", extra);
+        let v: f64 = doc["fragments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["volume"].as_f64().unwrap())
+            .sum();
+        (v, doc["objects"][0]["report"]["repair"].clone())
+    };
+    let (fitted, repair) = run(&[]);
+    let (flat, flat_repair) = run(&["--no-fit-holes"]);
+    assert!(
+        repair["fill_vertices_fitted"].as_u64().unwrap() > 0,
+        "{repair}"
+    );
+    assert_eq!(flat_repair["fill_vertices"], 0, "{flat_repair}");
+    // The ½ level sags below the lid into the sphere.
+    assert!(fitted < flat - 1e-3 * flat, "fitted {fitted}, flat {flat}");
+}
+
 #[test]
 fn fracture_with_a_pattern_file_and_density() {
     let dir = TempDir::new("cli-patternfile");

@@ -257,37 +257,127 @@ fn closed_crossing_parts_are_united_on_request() {
     );
 }
 
-/// A sphere with a hole too large for the repair options (at most 3 edges): the part
-/// encloses volume by its winding number, so its hole is filled after all.
-#[test]
-fn open_sphere_with_large_hole_is_refilled() {
-    let s = fixtures::icosphere(3);
-    let (_, hi) = s.bounds().unwrap();
-    // Cut a cap off the top.
-    let keep: Vec<usize> = (0..s.triangle_count())
-        .filter(|&t| s.triangle(t).iter().all(|p| p.y < 0.8 * hi.y))
+/// Mesh of `mesh`'s triangles for which `keep` holds.
+fn keep_triangles(mesh: &Mesh, keep: impl Fn([DVec3; 3]) -> bool) -> Mesh {
+    let k: Vec<usize> = (0..mesh.triangle_count())
+        .filter(|&t| keep(mesh.triangle(t)))
         .collect();
-    let mut open = s.clone();
-    open.indices = keep.iter().map(|&t| s.indices[t]).collect();
-    open.surfaces = keep.iter().map(|&t| s.surfaces[t]).collect();
-    let options = ObjectOptions::default()
-        .with_repair_options(shardfall::repair::RepairOptions::default().with_max_hole_edges(3));
-    let (set, report) = run(&open, &options).unwrap();
+    let mut open = mesh.clone();
+    open.indices = k.iter().map(|&t| mesh.indices[t]).collect();
+    open.surfaces = k.iter().map(|&t| mesh.surfaces[t]).collect();
+    open.compact();
+    open
+}
+
+/// `∫ (1[a inside] − 1[b inside])` over `bounds`, by one jittered point in each of `n³`
+/// cells, and its standard error (the indicator difference is nonzero only between
+/// the two surfaces, so this resolves differences far below the sampling error of
+/// either volume).
+fn signed_difference(
+    a: &WindingNumber,
+    b: &WindingNumber,
+    bounds: (DVec3, DVec3),
+    n: usize,
+) -> (f64, f64) {
+    let (lo, hi) = bounds;
+    let cell = (hi - lo) / n as f64;
+    let mut rng = shardfall::math::rng::Rng::new(3);
+    let (mut sum, mut sq) = (0i64, 0i64);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let jitter = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64());
+                let p = lo + (DVec3::new(i as f64, j as f64, k as f64) + jitter) * cell;
+                let d = i64::from(a.inside(p)) - i64::from(b.inside(p));
+                sum += d;
+                sq += d * d;
+            }
+        }
+    }
+    let dv = cell.x * cell.y * cell.z;
+    (sum as f64 * dv, (sq as f64).sqrt() * dv)
+}
+
+/// Fractures `open` with every hole left to the winding-number part path (repair fills
+/// at most 3-edge holes first), and returns the fragments' total and the volume by which
+/// their solid differs from the winding-number solid of `open` (sampled in `near`, the
+/// box around the holes; elsewhere both solids are bounded by the same triangles).
+fn refilled_difference(open: &Mesh, near: (DVec3, DVec3), fit: bool) -> (f64, f64, f64) {
+    let repair = shardfall::repair::RepairOptions::default()
+        .with_max_hole_edges(3)
+        .with_fit_holes(fit);
+    let options = ObjectOptions::default().with_repair_options(repair);
+    let (set, report) = run(open, &options).unwrap();
     assert_eq!(report.path, Path::Parts);
     assert_eq!(report.parts.refilled, 1, "{:?}", report.parts);
-    let wn = WindingNumber::new(&open).unwrap();
-    let (lo, hi) = open.bounds().unwrap();
-    let (v, err) = solid_volume_by_sampling(&wn, (lo, hi), 400_000, 1);
-    let total = set.total_volume();
-    // The patch spans the hole's loop; the winding number's ½ level sags below it into
-    // the sphere (points near a large hole see less of the surface), so on a hole this
-    // large (a tenth of the height) the filled solid is about 0.6 % larger. Real scans'
-    // holes are small: `open_real_meshes_keep_the_winding_number_volume` holds them to
-    // 1e-3.
-    assert!(
-        total > v && (total - v) < 1e-2 * v + 3.0 * err,
-        "{total} vs {v} ± {err}"
-    );
+    let mut all = Mesh::default();
+    for f in &set.fragments {
+        all.append(&f.mesh);
+    }
+    let frag = WindingNumber::new(&all).unwrap();
+    let wn = WindingNumber::new(open).unwrap();
+    let (d, err) = signed_difference(&frag, &wn, near, 80);
+    (set.total_volume(), d, err)
+}
+
+/// Spheres and a torus with large holes on curved surfaces, too large for the repair
+/// options: each open part encloses volume by its winding number, so its holes are
+/// filled after all, and the patches (refined, moved onto the winding number's ½ level)
+/// bound the solid the winding number defines to 1e-3 of the volume. Left as flat lids
+/// on their loops they differ by several times that (checked too, so the test can
+/// tell the two apart).
+#[test]
+fn open_shapes_with_large_curved_holes_keep_the_winding_number_volume() {
+    let sphere = fixtures::icosphere(4);
+    let torus = fixtures::torus(0.35, 1.0, 96, 48);
+    // (name, open mesh, box around the holes)
+    let cases = [
+        (
+            "sphere, a tenth of its height off",
+            keep_triangles(&sphere, |t| t.iter().all(|p| p.y < 0.8)),
+            (DVec3::new(-0.7, 0.5, -0.7), DVec3::new(0.7, 1.05, 0.7)),
+        ),
+        (
+            "sphere, a quarter off",
+            keep_triangles(&sphere, |t| t.iter().all(|p| p.y < 0.5)),
+            (DVec3::new(-0.95, 0.1, -0.95), DVec3::new(0.95, 1.05, 0.95)),
+        ),
+        (
+            "sphere, a tilted cap and a side hole",
+            keep_triangles(&sphere, |t| {
+                t.iter()
+                    .all(|p| p.dot(DVec3::new(0.3, 0.9, 0.2).normalize()) < 0.75)
+                    && t.iter().all(|p| p.x > -0.8)
+            }),
+            (DVec3::splat(-1.05), DVec3::splat(1.05)),
+        ),
+        (
+            "torus, a hole across its outer rim",
+            keep_triangles(&torus, |t| {
+                t.iter().all(|p| !(p.x > 0.9 && p.z.abs() < 0.3))
+            }),
+            (DVec3::new(0.5, -0.4, -0.6), DVec3::new(1.4, 0.4, 0.6)),
+        ),
+    ];
+    for (name, open, near) in &cases {
+        let (total, d, err) = refilled_difference(open, *near, true);
+        let (_, flat, _) = refilled_difference(open, *near, false);
+        eprintln!(
+            "{name}: fragments {total:.6}, differ from the winding solid by {:.2e} ± {:.1e} \
+             (flat lids: {:.2e})",
+            d / total,
+            err / total,
+            flat / total
+        );
+        assert!(
+            d.abs() <= 1e-3 * total + 3.0 * err,
+            "{name}: differs by {d} ± {err} of {total}"
+        );
+        assert!(
+            flat.abs() > d.abs() + 3.0 * err,
+            "{name}: the flat lids differ by {flat}, the fitted by {d}"
+        );
+    }
 }
 
 /// A closed box folded through itself (a top corner pulled below the floor): the cutter

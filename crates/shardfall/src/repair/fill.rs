@@ -18,6 +18,7 @@
 
 use glam::{DVec2, DVec3};
 
+use super::refine::{refine, NewVertex, NEW};
 use super::surface::Surface;
 use crate::clip::triangulate::triangulate;
 use crate::mesh::plane_axes;
@@ -44,14 +45,24 @@ pub(crate) struct Patch {
     pub surface_of: u32,
     /// The ear-clipping fallback was used.
     pub fallback: bool,
-    /// The patch is a fan around a new vertex at this point (every triangulation on
-    /// the loop's own vertices needed a diagonal that already is a mesh edge); its
-    /// triangles name it [`CENTRE`].
-    pub centre: Option<DVec3>,
+    /// New vertices, named `NEW | k` in [`Patch::triangles`]: the centre of a fan (when
+    /// every triangulation on the loop's own vertices needed a diagonal that already is
+    /// a mesh edge), and the interior vertices of a refined patch.
+    pub extra: Vec<NewVertex>,
+    /// The patch was refined (its loop is not planar): its new vertices are to be moved
+    /// onto the ½ level of the open surface's winding number.
+    pub fit: bool,
+    /// The loop's radius (largest distance of a loop vertex from the loop's centroid).
+    pub radius: f64,
 }
 
-/// Stands for the new centre vertex in [`Patch::triangles`].
-pub(crate) const CENTRE: u32 = u32::MAX;
+/// Loops whose points all lie within this fraction of the loop's radius from their
+/// best-fit plane are planar to rounding: the flat patch already lies on the winding
+/// number's ½ level, and is not refined.
+const FLAT: f64 = 1e-9;
+
+/// A refined patch's edges are at least the loop's radius over this.
+const RESOLUTION: f64 = 12.0;
 
 /// Why a loop was not filled.
 pub(crate) enum Open {
@@ -77,6 +88,7 @@ pub(crate) fn fill(
     surf: &Surface,
     pos: &[DVec3],
     fill_sheets: bool,
+    refined: bool,
 ) -> Result<Patch, Open> {
     // The patch polygon runs against the boundary: reversed loop.
     let poly: Vec<u32> = hole.iter().rev().map(|h| h.0).collect();
@@ -91,7 +103,9 @@ pub(crate) fn fill(
         component: surf.component[first_t as usize],
         surface_of: first_t,
         fallback: false,
-        centre: None,
+        extra: Vec::new(),
+        fit: false,
+        radius: 0.0,
     };
     let normal = area_vector(&pts);
     // Surrounding orientation: area vectors of the triangles on the loop, compared with
@@ -125,11 +139,16 @@ pub(crate) fn fill(
         .iter()
         .map(|p| (*p - centre).length())
         .fold(0.0, f64::max);
-    let planar = ln > 0.0 && {
+    let off_plane = if ln > 0.0 {
         let unit = normal / ln;
         pts.iter()
-            .all(|p| ((*p - centre).dot(unit)).abs() <= PLANAR * radius)
+            .map(|p| ((*p - centre).dot(unit)).abs())
+            .fold(0.0, f64::max)
+    } else {
+        f64::INFINITY
     };
+    let planar = off_plane <= PLANAR * radius;
+    patch.radius = radius;
     let project = || -> Vec<DVec2> {
         let (u, v) = plane_axes(normal);
         pts.iter()
@@ -137,6 +156,8 @@ pub(crate) fn fill(
             .collect()
     };
     let mut local: Vec<[u32; 3]> = Vec::new();
+    // New vertices already in `local` (local ids from `n`): a fan's centre.
+    let mut start: Vec<(DVec3, Vec<u32>, f64)> = Vec::new();
     if planar {
         let loops = vec![(0..n as u32).collect::<Vec<u32>>()];
         let fell = triangulate(&project(), &loops, &mut local);
@@ -148,14 +169,11 @@ pub(crate) fn fill(
     if local.is_empty() && n <= DP_MAX_EDGES {
         if let Some(t) = min_area(&pts, &exists) {
             local = t;
-        } else if let Some(p) = centre_fan(&pts, &poly) {
+        } else if let Some((c, fan)) = centre_fan(&pts) {
             // Every triangulation on the loop's vertices reuses a mesh edge (a loop
             // whose opposite corners are already joined elsewhere): a new vertex.
-            return Ok(Patch {
-                triangles: p.1,
-                centre: Some(p.0),
-                ..patch
-            });
+            local = fan;
+            start.push((c, (0..n as u32).collect(), 0.0));
         }
     }
     if local.is_empty() {
@@ -169,22 +187,66 @@ pub(crate) fn fill(
         patch.fallback = true;
     }
     // Every patch triangle must have area (a loop with collinear stretches that no
-    // triangulation can avoid stays open rather than gain zero-area triangles).
-    let flat = local.iter().any(|t| {
-        let [a, b, c] = t.map(|i| pts[i as usize]);
-        let n = (b - a).cross(c - a);
-        n == DVec3::ZERO || !n.is_finite()
-    });
+    // triangulation can avoid stays open rather than gain zero-area triangles; a fan
+    // was checked when it was made).
+    let flat = start.is_empty()
+        && local.iter().any(|t| {
+            let [a, b, c] = t.map(|i| pts[i as usize]);
+            let n = (b - a).cross(c - a);
+            n == DVec3::ZERO || !n.is_finite()
+        });
     if flat {
         return Err(Open::Degenerate);
     }
-    patch.triangles = local.iter().map(|t| t.map(|i| poly[i as usize])).collect();
+    // Edge length of the surrounding mesh at each loop vertex: the mean of its two
+    // loop edges.
+    let sigma: Vec<f64> = (0..n)
+        .map(|i| {
+            0.5 * ((pts[i] - pts[(i + n - 1) % n]).length() + (pts[(i + 1) % n] - pts[i]).length())
+        })
+        .collect();
+    if let Some(s) = start.first_mut() {
+        s.2 = sigma.iter().sum::<f64>() / n as f64;
+    }
+    let curved = off_plane > FLAT * radius;
+    let (local, new) = if refined && curved && !patch.fallback {
+        // The level surface curves on the scale of the hole, not of the mesh's edges:
+        // the patch needs no edge shorter than a twelfth of the loop's radius.
+        let r = refine(&pts, &sigma, radius / RESOLUTION, local, start, &exists);
+        patch.fit = !r.positions.is_empty();
+        let new: Vec<(DVec3, Vec<u32>, f64)> = r
+            .positions
+            .into_iter()
+            .zip(r.parents)
+            .zip(r.sigma)
+            .map(|((p, par), s)| (p, par, s))
+            .collect();
+        (r.triangles, new)
+    } else {
+        (local, start)
+    };
+    let id = |i: u32| {
+        if (i as usize) < n {
+            poly[i as usize]
+        } else {
+            NEW | (i - n as u32)
+        }
+    };
+    patch.triangles = local.iter().map(|t| t.map(id)).collect();
+    patch.extra = new
+        .into_iter()
+        .map(|(position, parents, sigma)| NewVertex {
+            position,
+            parents: parents.into_iter().map(id).collect(),
+            sigma,
+        })
+        .collect();
     Ok(patch)
 }
 
-/// A fan from the loop's centroid to each of its edges, in loop order; `None` when a
-/// fan triangle would have no area.
-fn centre_fan(pts: &[DVec3], poly: &[u32]) -> Option<(DVec3, Vec<[u32; 3]>)> {
+/// A fan from the loop's centroid (local id `n`) to each of its edges, in loop order;
+/// `None` when a fan triangle would have no area.
+fn centre_fan(pts: &[DVec3]) -> Option<(DVec3, Vec<[u32; 3]>)> {
     let n = pts.len();
     let centre = pts.iter().sum::<DVec3>() / n as f64;
     let mut tris = Vec::with_capacity(n);
@@ -194,7 +256,7 @@ fn centre_fan(pts: &[DVec3], poly: &[u32]) -> Option<(DVec3, Vec<[u32; 3]>)> {
         if area == DVec3::ZERO || !area.is_finite() {
             return None;
         }
-        tris.push([poly[i], poly[j], CENTRE]);
+        tris.push([i as u32, j as u32, n as u32]);
     }
     Some((centre, tris))
 }

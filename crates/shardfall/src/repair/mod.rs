@@ -42,17 +42,24 @@
 //!    input orientation of the majority; a glue that cannot be made consistent
 //!    (non-orientable surfaces) is cut and counted.
 //! 6. **Fill holes**: boundary loops are split at repeated positions into simple loops
-//!    and each loop of up to `max_hole_edges` edges is triangulated without new
-//!    vertices (see [`RepairReport::holes_left_open`] for what stays open and why).
+//!    and each loop of up to `max_hole_edges` edges is triangulated on its own vertices
+//!    (a fan around one new vertex when every such triangulation reuses a mesh edge; see
+//!    [`RepairReport::holes_left_open`] for what stays open and why). Patches on curved
+//!    loops are refined with interior vertices ([`RepairOptions::fit_holes`]).
 //! 7. **Outward**: a component whose signed volume (after filling) is negative is
 //!    flipped. Open components are judged the same way; one whose volume is negligible
 //!    (a leaf card) keeps its majority orientation.
+//! 8. **Fit**: refined patches are moved onto the ½ level of the open surface's
+//!    generalized winding number, so that a filled hole bounds the solid the winding
+//!    number defines rather than a flat lid over it (patches whose estimated volume
+//!    against the level is negligible are left as they are).
 //!
 //! Linear time apart from sorting small groups and the bounded hole triangulation.
 
 pub(crate) mod check;
 mod fill;
 mod pinch;
+mod refine;
 mod surface;
 pub mod union;
 mod weld;
@@ -83,6 +90,11 @@ pub struct RepairOptions {
     /// part whose winding number says it encloses a volume, where such a loop is a
     /// hole after all.
     pub fill_sheets: bool,
+    /// Give patches on curved loops interior vertices and move them onto the ½ level of
+    /// the open surface's generalized winding number (default true), so a filled hole
+    /// bounds the solid the winding number defines, not a flat lid over it. Patches on
+    /// planar loops are already on that level and stay as they are.
+    pub fit_holes: bool,
 }
 
 impl Default for RepairOptions {
@@ -92,6 +104,7 @@ impl Default for RepairOptions {
             fill_holes: true,
             max_hole_edges: 1000,
             fill_sheets: false,
+            fit_holes: true,
         }
     }
 }
@@ -115,6 +128,14 @@ impl RepairOptions {
     #[must_use]
     pub fn with_fill_sheets(mut self, fill_sheets: bool) -> Self {
         self.fill_sheets = fill_sheets;
+        self
+    }
+
+    /// With patches on curved loops fitted to the winding number or left on the loop
+    /// (see [`RepairOptions::fit_holes`]).
+    #[must_use]
+    pub fn with_fit_holes(mut self, fit_holes: bool) -> Self {
+        self.fit_holes = fit_holes;
         self
     }
 
@@ -240,6 +261,13 @@ pub struct RepairReport {
     /// loop was too large for the minimal-area triangulation and its projection was not
     /// simple: closed, but the patch may fold.
     pub fallback_fills: usize,
+    /// Vertices added inside patches (fan centres, and the interior vertices of patches
+    /// on curved loops refined for fitting).
+    pub fill_vertices: usize,
+    /// Patch vertices moved onto the ½ level of the open surface's winding number.
+    pub fill_vertices_fitted: usize,
+    /// Refined patches left where they were because fitting would have folded them.
+    pub fits_rejected: usize,
     /// Holes left open, by reason.
     pub holes_left_open: OpenHoles,
     /// Triangles dropped because they would have used an edge a second time in the same
@@ -315,11 +343,14 @@ impl std::fmt::Display for RepairReport {
         let open = &self.holes_left_open;
         writeln!(
             f,
-            "  holes: {} found, {} filled ({} triangles, {} by fallback), {} open ({} too large, {} sheets, {} degenerate, {} not requested, {} broken); {} conflicting triangles dropped",
+            "  holes: {} found, {} filled ({} triangles, {} by fallback, {} new vertices, {} fitted to the winding number, {} fits rejected), {} open ({} too large, {} sheets, {} degenerate, {} not requested, {} broken); {} conflicting triangles dropped",
             self.holes_found,
             self.holes_filled,
             self.fill_triangles,
             self.fallback_fills,
+            self.fill_vertices,
+            self.fill_vertices_fitted,
+            self.fits_rejected,
             open.total(),
             open.too_large,
             open.sheet,
@@ -430,8 +461,9 @@ pub fn repair(mesh: &Mesh, opts: &RepairOptions) -> Result<(Mesh, RepairReport),
 }
 
 /// Repairs the object `name`: weld, clean, make manifold, orient, fill holes (see the
-/// module docs). Never panics on caller data; adds no vertices, so the output has no
-/// value the input did not have.
+/// module docs). Never panics on caller data. Vertices are added only inside hole
+/// patches (fan centres, the interior vertices of fitted patches), with the mean
+/// normal and UV of the vertices they were made from.
 ///
 /// # Errors
 /// [`RepairError::Empty`] for a mesh without triangles or vertices,
@@ -473,6 +505,9 @@ pub fn repair_object(
         a.holes_filled += b.holes_filled;
         a.fill_triangles += b.fill_triangles;
         a.fallback_fills += b.fallback_fills;
+        a.fill_vertices += b.fill_vertices;
+        a.fill_vertices_fitted += b.fill_vertices_fitted;
+        a.fits_rejected += b.fits_rejected;
         a.holes_left_open = b.holes_left_open;
         a.conflicts_dropped = b.conflicts_dropped;
         a.boundary_edges_after = b.boundary_edges_after;
@@ -485,6 +520,25 @@ pub fn repair_object(
     }
     Ok(r)
 }
+
+/// A refined patch to fit: its index, oriented triangles (welded ids, new vertices
+/// included), the range of its new vertices and their spacing.
+type FitJob = (usize, Vec<[u32; 3]>, std::ops::Range<usize>, Vec<f64>);
+
+/// Six times the signed volume that `tris` on `pos` add (tetrahedra from the origin).
+fn six_volume(pos: &[DVec3], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| pos[i as usize]);
+            a.dot(b.cross(c))
+        })
+        .sum()
+}
+
+/// Per component, refined patches whose first-order volumes against the winding
+/// number's ½ level add up to less than this fraction of the component's volume are not
+/// fitted (smallest first): a third of the 10⁻³ the fracture of open input is held to.
+const SKIP_FIT: f64 = 3e-4;
 
 /// One pass of [`repair_object`].
 fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired, RepairError> {
@@ -627,10 +681,11 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
             report.holes_left_open.too_large += 1;
             continue;
         }
-        match fill::fill(hole, &surf, wpos, opts.fill_sheets) {
+        match fill::fill(hole, &surf, wpos, opts.fill_sheets, opts.fit_holes) {
             Ok(p) => {
                 report.holes_filled += 1;
                 report.fill_triangles += p.triangles.len();
+                report.fill_vertices += p.extra.len();
                 report.fallback_fills += usize::from(p.fallback);
                 patches.push(p);
             }
@@ -639,42 +694,50 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
         }
     }
 
-    // New vertices: the centres of fan patches, after the welded positions (welded
-    // ids) and after the input's vertices (output indices), with the mean normal and
-    // UV of their loop's corners.
+    // New vertices (fan centres, refined patches' interior vertices), after the welded
+    // positions (welded ids) and after the input's vertices (output indices), in patch
+    // order; each takes the mean normal and UV of its parents.
     let base_w = wpos.len() as u32;
     let base_idx = mesh.positions.len() as u32;
-    let mut centres: Vec<(DVec3, Option<Vec3>, Option<Vec2>)> = Vec::new();
-    let mut centre_of: Vec<u32> = vec![u32::MAX; patches.len()];
-    for (pi, p) in patches.iter().enumerate() {
-        let Some(c) = p.centre else { continue };
-        let corners: Vec<u32> = p
-            .triangles
-            .iter()
-            .map(|t| {
-                let (tt, k) = surf.corner_of_split(t[0]);
-                mesh.indices[kept[tt as usize] as usize][k as usize]
-            })
-            .collect();
-        let normal = mesh.normals.as_ref().map(|n| {
-            let s: Vec3 = corners.iter().map(|&i| n[i as usize]).sum();
-            s.normalize_or_zero()
-        });
-        let uv = mesh
-            .uvs
-            .as_ref()
-            .map(|u| corners.iter().map(|&i| u[i as usize]).sum::<Vec2>() / corners.len() as f32);
-        centre_of[pi] = centres.len() as u32;
-        centres.push((c, normal, uv));
+    let mut added: Vec<(DVec3, Option<Vec3>, Option<Vec2>)> = Vec::new();
+    let mut first_new: Vec<u32> = Vec::with_capacity(patches.len());
+    for p in &patches {
+        let first = added.len();
+        first_new.push(first as u32);
+        for v in &p.extra {
+            let attr = |s: u32| -> (Option<Vec3>, Option<Vec2>) {
+                if s & refine::NEW != 0 {
+                    let a = &added[first + (s & !refine::NEW) as usize];
+                    (a.1, a.2)
+                } else {
+                    let (tt, k) = surf.corner_of_split(s);
+                    let i = mesh.indices[kept[tt as usize] as usize][k as usize] as usize;
+                    (
+                        mesh.normals.as_ref().map(|n| n[i]),
+                        mesh.uvs.as_ref().map(|u| u[i]),
+                    )
+                }
+            };
+            let from: Vec<_> = v.parents.iter().map(|&s| attr(s)).collect();
+            let normal = mesh.normals.as_ref().map(|_| {
+                let s: Vec3 = from.iter().filter_map(|a| a.0).sum();
+                s.normalize_or_zero()
+            });
+            let uv = mesh
+                .uvs
+                .as_ref()
+                .map(|_| from.iter().filter_map(|a| a.1).sum::<Vec2>() / from.len().max(1) as f32);
+            added.push((v.position, normal, uv));
+        }
     }
     let wpos_all: Vec<DVec3>;
-    let wpos: &[DVec3] = if centres.is_empty() {
+    let wpos: &[DVec3] = if added.is_empty() {
         wpos
     } else {
         wpos_all = wpos
             .iter()
             .copied()
-            .chain(centres.iter().map(|c| c.0))
+            .chain(added.iter().map(|c| c.0))
             .collect();
         &wpos_all
     };
@@ -696,19 +759,21 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
         cand_surface.push(mesh.surfaces[t as usize]);
         cand_comp.push(surf.component[k]);
     }
+    let mut patch_range: Vec<std::ops::Range<usize>> = Vec::with_capacity(patches.len());
     for (pi, p) in patches.iter().enumerate() {
         let surface = mesh.surfaces[kept[p.surface_of as usize] as usize];
+        let start = cand_w.len();
         for tri in &p.triangles {
             cand_w.push(tri.map(|s| {
-                if s == fill::CENTRE {
-                    base_w + centre_of[pi]
+                if s & refine::NEW != 0 {
+                    base_w + first_new[pi] + (s & !refine::NEW)
                 } else {
                     surf.split_w[s as usize]
                 }
             }));
             cand_idx.push(tri.map(|s| {
-                if s == fill::CENTRE {
-                    return base_idx + centre_of[pi];
+                if s & refine::NEW != 0 {
+                    return base_idx + first_new[pi] + (s & !refine::NEW);
                 }
                 let (t, k) = surf.corner_of_split(s);
                 mesh.indices[kept[t as usize] as usize][k as usize]
@@ -716,6 +781,7 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
             cand_surface.push(surface);
             cand_comp.push(p.component);
         }
+        patch_range.push(start..cand_w.len());
     }
 
     // What is left non-manifold within a component (a glue cut on a non-orientable
@@ -788,8 +854,10 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
     let ncomp = count as usize;
     report.components = ncomp;
     let mut comp_flip = vec![false; ncomp];
+    // Six times each component's signed volume, and its bounding-box diagonal.
+    let mut volume = vec![0.0f64; ncomp];
+    let mut size = vec![0.0f64; ncomp];
     {
-        let mut volume = vec![0.0f64; ncomp];
         let mut origin = vec![None::<DVec3>; ncomp];
         let mut extent = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); ncomp];
         for (t, &[a, b, cc]) in cand_w.iter().enumerate() {
@@ -805,12 +873,109 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
             e.1 = e.1.max(pa).max(pb).max(pc);
         }
         for c in 0..ncomp {
-            let size = (extent[c].1 - extent[c].0).length();
+            size[c] = (extent[c].1 - extent[c].0).length();
             // Negligible volume: a flat card or a sheet; keeps the majority orientation.
-            comp_flip[c] = volume[c] < -1e-9 * size * size * size;
+            comp_flip[c] = volume[c] < -1e-9 * size[c] * size[c] * size[c];
         }
     }
     report.components_flipped = comp_flip.iter().filter(|f| **f).count();
+
+    // Refined patches onto the ½ level of the open surface's winding number (the kept
+    // input triangles, oriented as they will be written).
+    if patches.iter().any(|p| p.fit) {
+        let oriented = |t: usize| {
+            let mut w = cand_w[t];
+            if comp_flip[renumber[cand_comp[t] as usize] as usize] {
+                w.swap(1, 2);
+            }
+            w
+        };
+        let open = Mesh {
+            positions: wpos[..base_w as usize].to_vec(),
+            indices: (0..tris.len())
+                .filter(|&t| alive[t])
+                .map(oriented)
+                .collect(),
+            ..Default::default()
+        };
+        let open = Mesh {
+            surfaces: vec![SurfaceId::exterior(0); open.indices.len()],
+            ..open
+        };
+        if let Ok(wn) = crate::winding::WindingNumber::new(&open) {
+            let mut fitted: Vec<DVec3> = wpos.to_vec();
+            // Each refined patch: its oriented triangles, new vertices and spacing.
+            let jobs: Vec<FitJob> = patches
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.fit)
+                .map(|(pi, p)| {
+                    let tris_p: Vec<[u32; 3]> = patch_range[pi]
+                        .clone()
+                        .filter(|&t| alive[t])
+                        .map(oriented)
+                        .collect();
+                    let first = base_w as usize + first_new[pi] as usize;
+                    let sigma = p.extra.iter().map(|v| v.sigma).collect();
+                    (pi, tris_p, first..first + p.extra.len(), sigma)
+                })
+                .collect();
+            // First-order volume against the level of each; per component, the patches
+            // whose estimates add up to less than 3·10⁻⁴ of its volume (smallest first)
+            // are left as they are.
+            let mut est: Vec<(usize, Option<f64>)> = jobs
+                .iter()
+                .enumerate()
+                .map(|(j, (pi, tris_p, range, sigma))| {
+                    let p = &patches[*pi];
+                    let e = refine::estimate(&wn, &fitted, tris_p, range.clone(), sigma, p.radius);
+                    (j, e)
+                })
+                .collect();
+            est.sort_by(|a, b| {
+                let key = |e: &Option<f64>| e.map_or(f64::INFINITY, f64::abs);
+                key(&a.1).total_cmp(&key(&b.1)).then(a.0.cmp(&b.0))
+            });
+            let mut skipped = vec![0.0f64; ncomp];
+            for (j, e) in est {
+                let (pi, tris_p, range, sigma) = &jobs[j];
+                let p = &patches[*pi];
+                let c = renumber[p.component as usize] as usize;
+                let Some(e) = e else {
+                    report.fits_rejected += 1;
+                    continue;
+                };
+                // Components without volume (cards, pillows) keep their patches.
+                if volume[c].abs() / 6.0 <= 1e-6 * size[c].powi(3) {
+                    continue;
+                }
+                if skipped[c] + e.abs() < SKIP_FIT * volume[c].abs() / 6.0 {
+                    skipped[c] += e.abs();
+                    continue;
+                }
+                let before = six_volume(&fitted, tris_p);
+                let saved: Vec<DVec3> = fitted[range.clone()].to_vec();
+                match refine::fit(&wn, &mut fitted, tris_p, range.clone(), sigma, p.radius) {
+                    refine::Fit::Fitted(k) => {
+                        // The component keeps its sign and most of its volume (a fit
+                        // that changes it by half spans something else).
+                        let change = six_volume(&fitted, tris_p) - before;
+                        if change.abs() <= 0.5 * volume[c].abs() {
+                            report.fill_vertices_fitted += k;
+                        } else {
+                            fitted[range.clone()].copy_from_slice(&saved);
+                            report.fits_rejected += 1;
+                        }
+                    }
+                    refine::Fit::Rejected => report.fits_rejected += 1,
+                    refine::Fit::Close => {}
+                }
+            }
+            for (k, a) in added.iter_mut().enumerate() {
+                a.0 = fitted[base_w as usize + k];
+            }
+        }
+    }
 
     let positions: Vec<DVec3> = (0..mesh.positions.len())
         .map(|i| {
@@ -821,11 +986,11 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
                 wpos[wid[i] as usize]
             }
         })
-        .chain(centres.iter().map(|c| c.0))
+        .chain(added.iter().map(|c| c.0))
         .collect();
     let mut normals = mesh.normals.clone();
     let mut uvs = mesh.uvs.clone();
-    for c in &centres {
+    for c in &added {
         if let (Some(n), Some(cn)) = (normals.as_mut(), c.1) {
             n.push(cn);
         }

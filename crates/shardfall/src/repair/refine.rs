@@ -1,0 +1,502 @@
+//! Large hole patches: refined with interior vertices, then moved onto the ½ level of
+//! the open surface's winding number.
+//!
+//! A patch on a loop's own vertices is flat-ish (a minimal-area triangulation). On a
+//! planar loop that is exactly right: on the flat disc spanning a planar loop the
+//! winding number of the open surface is ½ (the disc's own one-sided limits are ±½, and
+//! the closed surface's are 1 and 0). On a curved loop, the solid that the winding
+//! number defines (`w ≥ ½`) ends on a curved surface spanning the loop, and a flat
+//! patch over a large curved hole counts too much or too little volume.
+//!
+//! - [`refine`]: interior vertices as in Liepa 2003 ("Filling holes in meshes"): a
+//!   triangle whose centroid is farther than `σ/√2` from each of its corners (σ the
+//!   interpolated edge length of the surrounding mesh) is split at its centroid, and
+//!   edges are swapped until the patch is Delaunay (opposite angles summing to at most
+//!   π), in rounds until nothing splits. Loop edges and edges of the mesh are never
+//!   created or swapped.
+//! - [`fit`]: each interior vertex moves along its patch normal to the nearest point
+//!   where `w = ½`, found by stepping to a sign change and regula falsi (Illinois). A
+//!   patch whose triangles would flip is left where it was.
+
+use glam::DVec3;
+
+use crate::winding::WindingNumber;
+
+/// Stands for "new vertex `k`" in patch ids: `NEW | k`.
+pub(crate) const NEW: u32 = 1 << 31;
+
+/// Interior vertices added to one patch at most.
+pub(crate) const MAX_NEW: usize = 1 << 16;
+
+/// Rounds of centroid splits at most (each round can triple the triangles).
+const MAX_ROUNDS: usize = 40;
+
+/// A new patch vertex and where its attributes come from.
+#[derive(Clone, Debug)]
+pub(crate) struct NewVertex {
+    /// Position on the patch before fitting.
+    pub position: DVec3,
+    /// Normals and UVs are the mean of these vertices' (patch ids: split ids, or
+    /// `NEW | k` for earlier new vertices).
+    pub parents: Vec<u32>,
+    /// Interpolated edge length of the surrounding mesh here.
+    pub sigma: f64,
+}
+
+/// A refined patch in local ids: `0..n` the loop's vertices, `n..` the new ones.
+pub(crate) struct Refined {
+    pub triangles: Vec<[u32; 3]>,
+    /// Positions of the new vertices (local id `n + k`).
+    pub positions: Vec<DVec3>,
+    /// Their parents, in local ids.
+    pub parents: Vec<Vec<u32>>,
+    pub sigma: Vec<f64>,
+}
+
+/// Refines the triangulation `tris` (local ids, loop vertices `0..n` at `loop_pts`) of a
+/// loop with edge lengths `loop_sigma` per loop vertex; `start` holds vertices already
+/// added (a fan's centre) with their parents. `exists(i, k)` says whether loop vertices
+/// `i` and `k` are already joined by a mesh edge.
+pub(crate) fn refine(
+    loop_pts: &[DVec3],
+    loop_sigma: &[f64],
+    min_sigma: f64,
+    tris: Vec<[u32; 3]>,
+    start: Vec<(DVec3, Vec<u32>, f64)>,
+    exists: &impl Fn(usize, usize) -> bool,
+) -> Refined {
+    let n = loop_pts.len();
+    let mut pos: Vec<DVec3> = loop_pts.to_vec();
+    let mut sigma: Vec<f64> = loop_sigma.iter().map(|s| s.max(min_sigma)).collect();
+    let mut parents: Vec<Vec<u32>> = Vec::new();
+    for (p, par, s) in start {
+        pos.push(p);
+        sigma.push(s);
+        parents.push(par);
+    }
+    let mut mesh = Patch::new(tris);
+    let alpha = std::f64::consts::SQRT_2;
+    for _ in 0..MAX_ROUNDS {
+        let mut split = false;
+        let count = mesh.tris.len();
+        for t in 0..count {
+            if pos.len() - n >= MAX_NEW {
+                break;
+            }
+            let [a, b, c] = mesh.tris[t];
+            let (pa, pb, pc) = (pos[a as usize], pos[b as usize], pos[c as usize]);
+            let centre = (pa + pb + pc) / 3.0;
+            let sc = (sigma[a as usize] + sigma[b as usize] + sigma[c as usize]) / 3.0;
+            let big = [a, b, c].iter().all(|&m| {
+                let d = alpha * (centre - pos[m as usize]).length();
+                d > sc && d > sigma[m as usize]
+            });
+            if !big {
+                continue;
+            }
+            let v = pos.len() as u32;
+            pos.push(centre);
+            sigma.push(sc);
+            parents.push(vec![a, b, c]);
+            mesh.split(t, v);
+            split = true;
+        }
+        mesh.relax(&pos, n, exists);
+        if !split {
+            break;
+        }
+    }
+    Refined {
+        triangles: mesh.tris,
+        positions: pos[n..].to_vec(),
+        parents,
+        sigma: sigma[n..].to_vec(),
+    }
+}
+
+/// A patch with its half-edges (directed edge → triangle).
+struct Patch {
+    tris: Vec<[u32; 3]>,
+    half: crate::clip::FxMap<(u32, u32), u32>,
+}
+
+impl Patch {
+    fn new(tris: Vec<[u32; 3]>) -> Patch {
+        let mut half = crate::clip::FxMap::default();
+        for (t, tri) in tris.iter().enumerate() {
+            for e in 0..3 {
+                half.insert((tri[e], tri[(e + 1) % 3]), t as u32);
+            }
+        }
+        Patch { tris, half }
+    }
+
+    fn set(&mut self, t: usize, tri: [u32; 3]) {
+        for e in 0..3 {
+            self.half.insert((tri[e], tri[(e + 1) % 3]), t as u32);
+        }
+        self.tris[t] = tri;
+    }
+
+    /// Splits triangle `t` at the new vertex `v` into three.
+    fn split(&mut self, t: usize, v: u32) {
+        let [a, b, c] = self.tris[t];
+        self.set(t, [a, b, v]);
+        let t1 = self.tris.len();
+        self.tris.push([b, c, v]);
+        self.set(t1, [b, c, v]);
+        let t2 = self.tris.len();
+        self.tris.push([c, a, v]);
+        self.set(t2, [c, a, v]);
+    }
+
+    /// Swaps interior edges until every one is Delaunay (opposite angles ≤ π), the
+    /// swap would fold the quad, or it would create an existing edge.
+    fn relax(&mut self, pos: &[DVec3], n: usize, exists: &impl Fn(usize, usize) -> bool) {
+        let limit = 20 * self.tris.len() + 100;
+        let mut swaps = 0usize;
+        loop {
+            let mut any = false;
+            for t in 0..self.tris.len() {
+                for e in 0..3 {
+                    let tri = self.tris[t];
+                    let (a, b) = (tri[e], tri[(e + 1) % 3]);
+                    // Each interior edge once: from its lower-numbered triangle.
+                    let Some(&u) = self.half.get(&(b, a)) else {
+                        continue;
+                    };
+                    if (u as usize) < t {
+                        continue;
+                    }
+                    if self.try_swap(t, e, u as usize, pos, n, exists) {
+                        any = true;
+                        swaps += 1;
+                        if swaps >= limit {
+                            return;
+                        }
+                        break;
+                    }
+                }
+            }
+            if !any {
+                return;
+            }
+        }
+    }
+
+    fn try_swap(
+        &mut self,
+        t: usize,
+        e: usize,
+        u: usize,
+        pos: &[DVec3],
+        n: usize,
+        exists: &impl Fn(usize, usize) -> bool,
+    ) -> bool {
+        let tri = self.tris[t];
+        let (a, b, c) = (tri[e], tri[(e + 1) % 3], tri[(e + 2) % 3]);
+        let other = self.tris[u];
+        let k = (0..3).find(|&k| other[k] == b && other[(k + 1) % 3] == a);
+        let Some(k) = k else { return false };
+        let d = other[(k + 2) % 3];
+        if c == d || self.half.contains_key(&(c, d)) || self.half.contains_key(&(d, c)) {
+            return false;
+        }
+        if (c as usize) < n && (d as usize) < n && exists(c as usize, d as usize) {
+            return false;
+        }
+        let p = |v: u32| pos[v as usize];
+        let angle = |o: DVec3, x: DVec3, y: DVec3| (x - o).angle_between(y - o);
+        let opposite = angle(p(c), p(a), p(b)) + angle(p(d), p(b), p(a));
+        if !opposite.is_finite() || opposite <= std::f64::consts::PI + 1e-9 {
+            return false;
+        }
+        // The swapped pair must face the way the old pair did (a convex quad).
+        let normal = |x: u32, y: u32, z: u32| (p(y) - p(x)).cross(p(z) - p(x));
+        let before = normal(a, b, c) + normal(b, a, d);
+        let (n1, n2) = (normal(c, a, d), normal(d, b, c));
+        if !(n1.dot(before) > 0.0 && n2.dot(before) > 0.0) {
+            return false;
+        }
+        self.half.remove(&(a, b));
+        self.half.remove(&(b, a));
+        self.set(t, [c, a, d]);
+        self.set(u, [d, b, c]);
+        true
+    }
+}
+
+/// The volume between a patch (triangles `tris` on `pos`, new vertices `movable`) and
+/// the level `w = ½`, to first order: `Σ area · (w − ½) / |∇w|` over the new vertices
+/// (positive when the level lies outward; at most [`ESTIMATE_SAMPLES`] of them,
+/// evenly strided, scaled to the patch's area). `None` when some vertex's level is farther
+/// than `limit` by this estimate (the patch spans something else).
+pub(crate) fn estimate(
+    wn: &WindingNumber,
+    pos: &[DVec3],
+    tris: &[[u32; 3]],
+    movable: std::ops::Range<usize>,
+    sigma: &[f64],
+    limit: f64,
+) -> Option<f64> {
+    let first = movable.start;
+    let m = movable.len();
+    let mut area = vec![0.0f64; m];
+    for t in tris {
+        let [a, b, c] = t.map(|i| pos[i as usize]);
+        // A third of the triangle's area to each corner.
+        let third = (b - a).cross(c - a).length() / 6.0;
+        for &v in t {
+            if let Some(k) = (v as usize).checked_sub(first).filter(|&k| k < m) {
+                area[k] += third;
+            }
+        }
+    }
+    // At most ESTIMATE_SAMPLES vertices, evenly strided, scaled by area.
+    let stride = m.div_ceil(ESTIMATE_SAMPLES).max(1);
+    let (mut volume, mut sampled) = (0.0, 0.0);
+    for k in (0..m).step_by(stride) {
+        sampled += area[k];
+        let p = pos[first + k];
+        let w = wn.at(p);
+        let h = 0.05 * sigma[k];
+        let grad = DVec3::new(
+            wn.at(p + DVec3::X * h) - w,
+            wn.at(p + DVec3::Y * h) - w,
+            wn.at(p + DVec3::Z * h) - w,
+        ) / h;
+        let d = (w - 0.5).abs() / grad.length();
+        if d.is_nan() || d >= limit {
+            return None;
+        }
+        // Inside (w > ½): the level is outward, the solid larger than the patch's.
+        volume += (w - 0.5).signum() * d * area[k];
+    }
+    let total: f64 = area.iter().sum();
+    Some(if sampled > 0.0 {
+        volume * total / sampled
+    } else {
+        0.0
+    })
+}
+
+/// Vertices of a patch that [`estimate`] evaluates at most.
+const ESTIMATE_SAMPLES: usize = 32;
+
+/// What [`fit`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Fit {
+    /// Moved; this many vertices ended on the level (to 10⁻⁴ in `w`).
+    Fitted(usize),
+    /// Nothing to move.
+    Close,
+    /// Fitting would fold the patch or move it away from the hole: left as it was.
+    Rejected,
+}
+
+/// Rounds of [`fit`] at most.
+const FIT_ROUNDS: usize = 24;
+
+/// Moves the new vertices `movable` (indices into `pos`) of one patch (triangles `tris`
+/// on `pos`, oriented outward) onto `wn = ½`, in rounds: each vertex steps along its
+/// current vertex normal towards the level (at most its `sigma` per round, regula falsi
+/// once the level is within reach), then the patch is relaxed tangentially (each vertex
+/// towards the mean of its neighbours, within its tangent plane) so its triangles keep
+/// their shape while it bulges; a vertex whose move would flip one of its triangles
+/// stays where it was that round. A patch with a vertex farther than `limit` from its
+/// start, or a collapsed triangle, is put back ([`Fit::Rejected`]).
+pub(crate) fn fit(
+    wn: &WindingNumber,
+    pos: &mut [DVec3],
+    tris: &[[u32; 3]],
+    movable: std::ops::Range<usize>,
+    sigma: &[f64],
+    limit: f64,
+) -> Fit {
+    if movable.is_empty() {
+        return Fit::Close;
+    }
+    let first = movable.start;
+    let m = movable.len();
+    let local = |v: u32| (v as usize).checked_sub(first).filter(|&k| k < m);
+    // Neighbours and incident triangles of each movable vertex.
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); m];
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); m];
+    for (t, tri) in tris.iter().enumerate() {
+        for e in 0..3 {
+            if let Some(k) = local(tri[e]) {
+                around[k].push(t as u32);
+                for o in [tri[(e + 1) % 3], tri[(e + 2) % 3]] {
+                    if !ring[k].contains(&o) {
+                        ring[k].push(o);
+                    }
+                }
+            }
+        }
+    }
+    let face = |pos: &[DVec3], t: &[u32; 3]| {
+        let [a, b, c] = t.map(|i| pos[i as usize]);
+        (b - a).cross(c - a)
+    };
+    let start: Vec<DVec3> = pos[movable.clone()].to_vec();
+    let tol = 1e-4;
+    let mut on_level = vec![false; m];
+    for round in 0..FIT_ROUNDS {
+        let faces: Vec<DVec3> = tris.iter().map(|t| face(pos, t)).collect();
+        let normal = |k: usize| -> Option<DVec3> {
+            around[k]
+                .iter()
+                .map(|&t| faces[t as usize])
+                .sum::<DVec3>()
+                .try_normalize()
+        };
+        // Step towards the level.
+        let mut moved = 0usize;
+        let mut largest = 0.0f64;
+        let old: Vec<DVec3> = pos[movable.clone()].to_vec();
+        for k in 0..m {
+            let p0 = old[k];
+            let f0 = wn.at(p0) - 0.5;
+            if f0.abs() <= tol {
+                on_level[k] = true;
+                continue;
+            }
+            on_level[k] = false;
+            // Outward: down the winding number's gradient (forward differences), which
+            // near the level is its normal; the patch normal only breaks a flat tie.
+            let h = 0.05 * sigma[k];
+            let w0 = f0 + 0.5;
+            let grad = DVec3::new(
+                wn.at(p0 + DVec3::X * h) - w0,
+                wn.at(p0 + DVec3::Y * h) - w0,
+                wn.at(p0 + DVec3::Z * h) - w0,
+            );
+            let Some(dir) = (-grad).try_normalize().or_else(|| normal(k)) else {
+                continue;
+            };
+            let s = step_to_level(wn, p0, dir, f0, 2.0 * sigma[k]);
+            if s != 0.0 {
+                pos[first + k] = p0 + dir * s;
+                moved += 1;
+                largest = largest.max(s.abs() / sigma[k]);
+            }
+        }
+        // Converged: every step below a thousandth of the spacing.
+        let converged = largest < 1e-3;
+        // Tangential relaxation while the patch still moves much (then only projection).
+        if round + 2 < FIT_ROUNDS && largest > 0.05 {
+            let snapshot: Vec<DVec3> = pos.to_vec();
+            let faces: Vec<DVec3> = tris.iter().map(|t| face(&snapshot, t)).collect();
+            for k in 0..m {
+                let Some(n) = around[k]
+                    .iter()
+                    .map(|&t| faces[t as usize])
+                    .sum::<DVec3>()
+                    .try_normalize()
+                else {
+                    continue;
+                };
+                let p = snapshot[first + k];
+                let mean = ring[k].iter().map(|&o| snapshot[o as usize]).sum::<DVec3>()
+                    / ring[k].len().max(1) as f64;
+                let d = mean - p;
+                pos[first + k] = p + 0.5 * (d - n * d.dot(n));
+            }
+        }
+        // Undo the moves of vertices whose triangles would flip; a round that still
+        // flips one is undone whole, and fitting stops there.
+        for _ in 0..4 {
+            let mut undone = false;
+            for (t, tri) in tris.iter().enumerate() {
+                if face(pos, tri).dot(faces[t]) > 0.0 {
+                    continue;
+                }
+                for &v in tri {
+                    if let Some(k) = local(v) {
+                        if pos[v as usize] != old[k] {
+                            pos[v as usize] = old[k];
+                            undone = true;
+                        }
+                    }
+                }
+            }
+            if !undone {
+                break;
+            }
+        }
+        let flipped = tris.iter().zip(&faces).any(|(t, f)| {
+            face(pos, t).dot(*f).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        });
+        if flipped {
+            pos[movable.clone()].copy_from_slice(&old);
+            break;
+        }
+        if (0..m).any(|k| (pos[first + k] - start[k]).length() > limit) {
+            pos[movable].copy_from_slice(&start);
+            return Fit::Rejected;
+        }
+        if moved == 0 || converged {
+            break;
+        }
+    }
+    // Every triangle keeps an area (rounds never flip one), and no vertex went farther
+    // than `limit` (the level is not near: the patch spans something else).
+    let flat = tris.iter().any(|t| {
+        let n = face(pos, t);
+        n == DVec3::ZERO || !n.is_finite()
+    });
+    let far = (0..m).any(|k| (pos[first + k] - start[k]).length() > limit);
+    if flat || far {
+        pos[movable].copy_from_slice(&start);
+        return Fit::Rejected;
+    }
+    Fit::Fitted(on_level.iter().filter(|&&b| b).count())
+}
+
+/// The signed step along `dir` from `p0` (where `wn − ½ = f0 ≠ 0`) towards `wn = ½`: to
+/// the level when it lies within `reach` (regula falsi, Illinois), else `±reach`.
+fn step_to_level(wn: &WindingNumber, p0: DVec3, dir: DVec3, f0: f64, reach: f64) -> f64 {
+    if !(reach > 0.0 && reach.is_finite()) {
+        return 0.0;
+    }
+    let f = |s: f64| wn.at(p0 + dir * s) - 0.5;
+    // Inside (w > ½): the level is outward, along the outward normal.
+    let s1 = if f0 > 0.0 { reach } else { -reach };
+    let f1 = f(s1);
+    if (f1 > 0.0) == (f0 > 0.0) && f1 != 0.0 {
+        return s1;
+    }
+    let (mut a, mut fa, mut b, mut fb) = (0.0f64, f0, s1, f1);
+    let tol = 1e-4 * reach;
+    let mut side = 0i8;
+    for _ in 0..30 {
+        if fb == 0.0 || (b - a).abs() <= tol {
+            break;
+        }
+        let c = (a * fb - b * fa) / (fb - fa);
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if (fc > 0.0) == (fb > 0.0) {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    if fa.abs() < fb.abs() {
+        a
+    } else {
+        b
+    }
+}
