@@ -54,6 +54,11 @@ pub(crate) struct Patch {
     pub fit: bool,
     /// The loop's radius (largest distance of a loop vertex from the loop's centroid).
     pub radius: f64,
+    /// For a refined patch: its triangulation before refinement (on the loop's vertices
+    /// and the first `coarse_new` new ones), used when it is not fitted after all.
+    pub coarse: Vec<[u32; 3]>,
+    /// New vertices `coarse` uses (a fan's centre: 1; else 0).
+    pub coarse_new: usize,
 }
 
 /// Loops whose points all lie within this fraction of the loop's radius from their
@@ -106,6 +111,8 @@ pub(crate) fn fill(
         extra: Vec::new(),
         fit: false,
         radius: 0.0,
+        coarse: Vec::new(),
+        coarse_new: 0,
     };
     let normal = area_vector(&pts);
     // Surrounding orientation: area vectors of the triangles on the loop, compared with
@@ -209,7 +216,16 @@ pub(crate) fn fill(
         s.2 = sigma.iter().sum::<f64>() / n as f64;
     }
     let curved = off_plane > FLAT * radius;
+    let id = |i: u32| {
+        if (i as usize) < n {
+            poly[i as usize]
+        } else {
+            NEW | (i - n as u32)
+        }
+    };
     let (local, new) = if refined && curved && !patch.fallback {
+        patch.coarse = local.iter().map(|t| t.map(id)).collect();
+        patch.coarse_new = start.len();
         // The level surface curves on the scale of the hole, not of the mesh's edges:
         // the patch needs no edge shorter than a twelfth of the loop's radius.
         let r = refine(&pts, &sigma, radius / RESOLUTION, local, start, &exists);
@@ -224,13 +240,6 @@ pub(crate) fn fill(
         (r.triangles, new)
     } else {
         (local, start)
-    };
-    let id = |i: u32| {
-        if (i as usize) < n {
-            poly[i as usize]
-        } else {
-            NEW | (i - n as u32)
-        }
     };
     patch.triangles = local.iter().map(|t| t.map(id)).collect();
     patch.extra = new

@@ -759,25 +759,28 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
         cand_surface.push(mesh.surfaces[t as usize]);
         cand_comp.push(surf.component[k]);
     }
+    // Patch ids to welded ids and to output indices.
+    let to_w = |pi: usize, s: u32| {
+        if s & refine::NEW != 0 {
+            base_w + first_new[pi] + (s & !refine::NEW)
+        } else {
+            surf.split_w[s as usize]
+        }
+    };
+    let to_idx = |pi: usize, s: u32| {
+        if s & refine::NEW != 0 {
+            return base_idx + first_new[pi] + (s & !refine::NEW);
+        }
+        let (t, k) = surf.corner_of_split(s);
+        mesh.indices[kept[t as usize] as usize][k as usize]
+    };
     let mut patch_range: Vec<std::ops::Range<usize>> = Vec::with_capacity(patches.len());
     for (pi, p) in patches.iter().enumerate() {
         let surface = mesh.surfaces[kept[p.surface_of as usize] as usize];
         let start = cand_w.len();
         for tri in &p.triangles {
-            cand_w.push(tri.map(|s| {
-                if s & refine::NEW != 0 {
-                    base_w + first_new[pi] + (s & !refine::NEW)
-                } else {
-                    surf.split_w[s as usize]
-                }
-            }));
-            cand_idx.push(tri.map(|s| {
-                if s & refine::NEW != 0 {
-                    return base_idx + first_new[pi] + (s & !refine::NEW);
-                }
-                let (t, k) = surf.corner_of_split(s);
-                mesh.indices[kept[t as usize] as usize][k as usize]
-            }));
+            cand_w.push(tri.map(|s| to_w(pi, s)));
+            cand_idx.push(tri.map(|s| to_idx(pi, s)));
             cand_surface.push(surface);
             cand_comp.push(p.component);
         }
@@ -882,6 +885,7 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
 
     // Refined patches onto the ½ level of the open surface's winding number (the kept
     // input triangles, oriented as they will be written).
+    let mut fitted_patch = vec![false; patches.len()];
     if patches.iter().any(|p| p.fit) {
         let oriented = |t: usize| {
             let mut w = cand_w[t];
@@ -961,6 +965,7 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
                         // that changes it by half spans something else).
                         let change = six_volume(&fitted, tris_p) - before;
                         if change.abs() <= 0.5 * volume[c].abs() {
+                            fitted_patch[*pi] = true;
                             report.fill_vertices_fitted += k;
                         } else {
                             fitted[range.clone()].copy_from_slice(&saved);
@@ -975,6 +980,27 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
                 a.0 = fitted[base_w as usize + k];
             }
         }
+    }
+    // Refined patches that were not fitted go back to their triangulation on the loop
+    // (edge swaps moved the refined one off it); their interior vertices fall out with
+    // `compact`. Only when none of the refined triangles was dropped as a conflict.
+    for (pi, p) in patches.iter().enumerate() {
+        if !p.fit || fitted_patch[pi] || !patch_range[pi].clone().all(|t| alive[t]) {
+            continue;
+        }
+        let surface = cand_surface[patch_range[pi].start];
+        for t in patch_range[pi].clone() {
+            alive[t] = false;
+        }
+        for tri in &p.coarse {
+            cand_w.push(tri.map(|s| to_w(pi, s)));
+            cand_idx.push(tri.map(|s| to_idx(pi, s)));
+            cand_surface.push(surface);
+            cand_comp.push(p.component);
+            alive.push(true);
+        }
+        report.fill_triangles = report.fill_triangles + p.coarse.len() - p.triangles.len();
+        report.fill_vertices -= p.extra.len() - p.coarse_new;
     }
 
     let positions: Vec<DVec3> = (0..mesh.positions.len())
