@@ -43,7 +43,7 @@ pub mod winding;
 
 /// The types most programs need.
 pub mod prelude {
-    pub use crate::clip::{FractureError, FractureOptions, Fracturer};
+    pub use crate::clip::{FractureError, FractureOptions, Fracturer, PreparedMesh};
     pub use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
     pub use crate::mesh::{Mesh, SurfaceId};
     pub use crate::pattern::{Material, Pattern, PatternLibrary, SitePacking};

@@ -189,6 +189,10 @@ impl Fracturer {
     /// by position. Each fragment is one connected piece of the mesh's volume inside one
     /// cell; together they fill the mesh exactly, and neighbours share their cut vertices
     /// bit for bit.
+    ///
+    /// This is the one-shot cut: it validates the mesh and analyses its topology on every
+    /// call. To blast one mesh many times, prepare it once with [`PreparedMesh::new`] and
+    /// call [`Fracturer::fracture_prepared`], which gives the same output without that work.
     pub fn fracture(
         &mut self,
         mesh: &Mesh,
@@ -196,16 +200,7 @@ impl Fracturer {
         placement: &Placement,
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
-        if !placement.is_valid() {
-            return Err(FractureError::InvalidPlacement {
-                scale: placement.scale,
-            });
-        }
-        for (name, value) in [("density", options.density), ("uv_scale", options.uv_scale)] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(FractureError::InvalidOption { name, value });
-            }
-        }
+        check_inputs(placement, options)?;
         let t0 = std::time::Instant::now();
         mesh.validate()?;
         let t1 = std::time::Instant::now();
@@ -228,23 +223,83 @@ impl Fracturer {
         };
         let t2 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
-        let mut comp_of_tri = analysis.component;
-        for &t in &analysis.reversed_pairs {
-            comp_of_tri[t as usize] = super::cut::DROPPED;
-        }
-        let count = group_cavities(&topo, &mut comp_of_tri, analysis.count);
-        let components = (count, comp_of_tri);
-        let mut cut = Cut::new(
+        let closed = Closed::of(&topo, analysis);
+        self.cut(
             &complex,
             mesh,
             &topo,
+            &closed,
+            grid,
+            placement,
+            options,
+            [t0, t1, t2],
+        )
+    }
+
+    /// [`Fracturer::fracture`] of a prepared mesh: the same fragments, bonds and stats,
+    /// bit for bit, without validating the mesh or analysing its closedness again.
+    ///
+    /// What remains per call is what depends on the placement: the snapping to the exact
+    /// grid (and a check that it welds no vertices that differ in position), the cut, the
+    /// caps and the assembly. When the snapping does weld distinct positions (vertices
+    /// closer than 2^-24 blast radii), or the mesh was not closed by exact position, or the
+    /// mesh reaches too far, the call does what [`Fracturer::fracture`] does on
+    /// [`PreparedMesh::mesh`], errors included.
+    pub fn fracture_prepared(
+        &mut self,
+        prepared: &PreparedMesh,
+        pattern: &Pattern,
+        placement: &Placement,
+        options: &FractureOptions,
+    ) -> Result<FragmentSet, FractureError> {
+        check_inputs(placement, options)?;
+        let t0 = std::time::Instant::now();
+        let (Some(closed), Some(grid)) = (
+            prepared.closed.as_ref(),
+            snap_welded(&prepared.topo.welded_positions, placement),
+        ) else {
+            return self.fracture(&prepared.mesh, pattern, placement, options);
+        };
+        let t1 = std::time::Instant::now();
+        let complex = self.complex_for(pattern)?;
+        self.cut(
+            &complex,
+            &prepared.mesh,
+            &prepared.topo,
+            closed,
+            grid,
+            placement,
+            options,
+            [t0, t0, t1],
+        )
+    }
+
+    /// The cut proper, shared by both entry points: the mesh is valid and closed on the
+    /// grid, `topo` is its weld on the grid.
+    #[allow(clippy::too_many_arguments)]
+    fn cut(
+        &mut self,
+        complex: &Complex,
+        mesh: &Mesh,
+        topo: &Topology,
+        closed: &Closed,
+        grid: Vec<Coord>,
+        placement: &Placement,
+        options: &FractureOptions,
+        [t0, t1, t2]: [std::time::Instant; 3],
+    ) -> Result<FragmentSet, FractureError> {
+        let components = (closed.count, closed.comp_of_tri.clone());
+        let mut cut = Cut::new(
+            complex,
+            mesh,
+            topo,
             components,
             grid,
             placement,
             options,
             &mut self.buffers,
         )?;
-        cut.reversed_dropped = analysis.reversed_pairs.len();
+        cut.reversed_dropped = closed.reversed;
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();
@@ -263,6 +318,87 @@ impl Fracturer {
         }
         self.stats = stats;
         Ok(set)
+    }
+}
+
+/// The placement and option checks both entry points start with.
+fn check_inputs(placement: &Placement, options: &FractureOptions) -> Result<(), FractureError> {
+    if !placement.is_valid() {
+        return Err(FractureError::InvalidPlacement {
+            scale: placement.scale,
+        });
+    }
+    for (name, value) in [("density", options.density), ("uv_scale", options.uv_scale)] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(FractureError::InvalidOption { name, value });
+        }
+    }
+    Ok(())
+}
+
+/// The components of a closed welded mesh, as the cut takes them: cavities joined to
+/// their hosts, one triangle of each reversed pair marked dropped.
+#[derive(Clone, Debug)]
+struct Closed {
+    count: usize,
+    comp_of_tri: Vec<u32>,
+    reversed: usize,
+}
+
+impl Closed {
+    fn of(topo: &Topology, analysis: crate::mesh::ClosedAnalysis) -> Closed {
+        let mut comp_of_tri = analysis.component;
+        for &t in &analysis.reversed_pairs {
+            comp_of_tri[t as usize] = super::cut::DROPPED;
+        }
+        let count = group_cavities(topo, &mut comp_of_tri, analysis.count);
+        Closed {
+            count,
+            comp_of_tri,
+            reversed: analysis.reversed_pairs.len(),
+        }
+    }
+}
+
+/// A mesh made ready to be fractured many times (an object loaded once and blasted
+/// again and again): validated, its vertices welded by exact position, its closedness
+/// and components analysed. Holds its own copy of the mesh.
+///
+/// [`Fracturer::fracture_prepared`] then does only the work that depends on the
+/// placement and the pattern, and gives exactly the output of [`Fracturer::fracture`]
+/// on the same mesh.
+#[derive(Clone, Debug)]
+pub struct PreparedMesh {
+    mesh: Mesh,
+    /// Welded by exact position (bits), positions as given, in order of first appearance.
+    topo: Topology,
+    /// `None` when the mesh is not closed by exact position (it may still be closed once
+    /// snapped to the grid: such meshes take the one-shot path).
+    closed: Option<Closed>,
+}
+
+impl PreparedMesh {
+    /// Validates `mesh` and analyses its topology once.
+    ///
+    /// Fails with [`FractureError::Mesh`] on what [`Fracturer::fracture`] would reject in
+    /// validation. A mesh that is not closed is accepted here: fracturing it reports
+    /// [`FractureError::NotClosed`] exactly as the one-shot call does (closedness is
+    /// decided on the placement's grid).
+    pub fn new(mesh: &Mesh) -> Result<PreparedMesh, FractureError> {
+        mesh.validate()?;
+        let topo = weld_exact(mesh);
+        let closed = topo.closed_analysis().map(|a| Closed::of(&topo, a));
+        Ok(PreparedMesh {
+            mesh: mesh.clone(),
+            topo,
+            closed,
+        })
+    }
+
+    /// The mesh as given.
+    #[must_use]
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
     }
 }
 
@@ -370,11 +506,7 @@ fn weld_on_grid(
         if extent.is_nan() || extent >= limit {
             return Err(FractureError::ExtentTooLarge { extent, limit });
         }
-        let g = [
-            (q.x * GRID).round() as i64,
-            (q.y * GRID).round() as i64,
-            (q.z * GRID).round() as i64,
-        ];
+        let g = snap(q);
         let mut i = grid_slot(&g, bits);
         let id = loop {
             match table[i] {
@@ -404,6 +536,99 @@ fn weld_on_grid(
             triangles,
         },
     ))
+}
+
+/// The grid point of a pattern-frame point inside the box: each coordinate times
+/// [`GRID`], rounded half away from zero (`f64::round`, without its library call: the
+/// fraction `x - trunc(x)` is exact below 2^52).
+fn snap(q: glam::DVec3) -> Coord {
+    let round = |x: f64| {
+        let i = x as i64;
+        let f = x - i as f64;
+        if f >= 0.5 {
+            i + 1
+        } else if f <= -0.5 {
+            i - 1
+        } else {
+            i
+        }
+    };
+    [round(q.x * GRID), round(q.y * GRID), round(q.z * GRID)]
+}
+
+/// The grid points of a prepared mesh's welded vertices, when the grid welds none of
+/// them together and the mesh fits the box; `None` otherwise (the caller falls back to
+/// [`weld_on_grid`], which then finds the same weld or the same error).
+fn snap_welded(welded: &[glam::DVec3], placement: &Placement) -> Option<Vec<Coord>> {
+    let limit = BOX_UNITS * 0.999;
+    let mut extent: f64 = 0.0;
+    let n = welded.len();
+    let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();
+    let mask = (1usize << bits) - 1;
+    let mut table = vec![u32::MAX; 1 << bits];
+    let mut grid: Vec<Coord> = Vec::with_capacity(n);
+    for p in welded {
+        let q = placement.to_pattern(*p);
+        extent = extent.max(q.abs().max_element());
+        if extent.is_nan() || extent >= limit {
+            return None;
+        }
+        let g = snap(q);
+        let mut i = grid_slot(&g, bits);
+        loop {
+            match table[i] {
+                u32::MAX => {
+                    table[i] = grid.len() as u32;
+                    grid.push(g);
+                    break;
+                }
+                id if grid[id as usize] == g => return None,
+                _ => i = (i + 1) & mask,
+            }
+        }
+    }
+    Some(grid)
+}
+
+/// The mesh's vertices welded by exact position (the bits of the coordinates), ids in
+/// order of first appearance, positions kept as given: the weld [`weld_on_grid`] makes
+/// whenever the grid welds no two distinct positions together.
+fn weld_exact(mesh: &Mesh) -> Topology {
+    let n = mesh.positions.len();
+    let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();
+    let mask = (1usize << bits) - 1;
+    let mut table = vec![u32::MAX; 1 << bits];
+    let mut keys: Vec<[u64; 3]> = Vec::with_capacity(n);
+    let mut weld = Vec::with_capacity(n);
+    let mut welded_positions = Vec::with_capacity(n);
+    for p in &mesh.positions {
+        let key = [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let mut i = grid_slot(&key.map(|k| k as i64), bits);
+        let id = loop {
+            match table[i] {
+                u32::MAX => {
+                    let id = keys.len() as u32;
+                    table[i] = id;
+                    keys.push(key);
+                    welded_positions.push(*p);
+                    break id;
+                }
+                id if keys[id as usize] == key => break id,
+                _ => i = (i + 1) & mask,
+            }
+        };
+        weld.push(id);
+    }
+    let triangles = mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| weld[i as usize]))
+        .collect();
+    Topology {
+        weld,
+        welded_positions,
+        triangles,
+    }
 }
 
 /// Table slot of a grid point: multiply-xor mixing, top `bits` bits of the product.

@@ -16,4 +16,4 @@ mod cutter;
 pub(crate) mod triangulate;
 
 pub(crate) use cut::{FxHasher, FxMap};
-pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer};
+pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer, PreparedMesh};
