@@ -10,6 +10,11 @@
 //! the unbounded outer cells take the rest. `benches/manifold_compare.py --bench` times
 //! manifold3d on the same cases.
 //!
+//! Each case is timed twice: `CELLS` is the one-shot `Fracturer::fracture` (validation and
+//! the closedness analysis of the mesh on every call), `prepared/CELLS` is
+//! `Fracturer::fracture_prepared` on a `PreparedMesh` made once outside the timing (the
+//! same output; what an engine that loads an object once and blasts it often pays).
+//!
 //! Run: `cargo bench -p shardfall --bench fracture` (a few minutes).
 
 use std::path::PathBuf;
@@ -17,7 +22,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion};
 use glam::DVec3;
-use shardfall::clip::{FractureOptions, Fracturer};
+use shardfall::clip::{FractureOptions, Fracturer, PreparedMesh};
 use shardfall::mesh::{io, primitives, Mesh};
 use shardfall::pattern::{Pattern, SitePacking};
 use shardfall::placement::Placement;
@@ -89,6 +94,13 @@ fn fracture(c: &mut Criterion) {
             .warm_up_time(Duration::from_millis(500))
             .measurement_time(Duration::from_secs(2));
         let place = placement(&mesh);
+        let prepared = match PreparedMesh::new(&mesh) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("skipping fracture/{name}: {e}");
+                continue;
+            }
+        };
         // One cutter for the whole group: its caches are part of what is measured.
         let mut fracturer = Fracturer::new();
         for cells in CELLS {
@@ -105,6 +117,17 @@ fn fracture(c: &mut Criterion) {
                     b.iter(|| {
                         fracturer
                             .fracture(&mesh, pattern, &place, &options)
+                            .map(|s| s.fragments.len())
+                    });
+                },
+            );
+            group.bench_with_input(
+                BenchmarkId::new("prepared", cells),
+                &pattern,
+                |b, pattern| {
+                    b.iter(|| {
+                        fracturer
+                            .fracture_prepared(&prepared, pattern, &place, &options)
                             .map(|s| s.fragments.len())
                     });
                 },

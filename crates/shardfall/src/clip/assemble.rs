@@ -44,10 +44,12 @@ impl Cut<'_> {
                 fill[t.cell as usize] += 1;
             }
         }
-        for c in 0..ncells {
-            let slice = &mut order[cell_start[c] as usize..cell_start[c + 1] as usize];
-            if slice.len() > 1 {
-                slice.sort_by_key(|&i| self.surf[i as usize].comp);
+        if self.comps > 1 {
+            for c in 0..ncells {
+                let slice = &mut order[cell_start[c] as usize..cell_start[c + 1] as usize];
+                if slice.len() > 1 {
+                    slice.sort_by_key(|&i| self.surf[i as usize].comp);
+                }
             }
         }
         // (cell, comp) of every group with a surface triangle, ascending, and its range.

@@ -124,6 +124,11 @@ pub(crate) struct SurfTri {
     pub attr: u32,
 }
 
+/// Relative margins of the distance bounds in [`Cut::locate`]: distances are multiplied by
+/// `GROW` and rooms by `SHRINK`, far more than the few ulps their `f64` evaluation errs by.
+const GROW: f64 = 1.0 + 1e-9;
+const SHRINK: f64 = 1.0 - 1e-9;
+
 /// Component of an input triangle left out of the cut (one of a reversed pair).
 pub(crate) const DROPPED: u32 = u32::MAX;
 
@@ -188,6 +193,9 @@ pub(crate) struct Cut<'a> {
     /// `[n, d, err]`, oriented out of the cell, where `err` bounds the rounding error of
     /// `n·x + d` in `f64` at any mesh vertex: a value beyond `±err` has the exact sign.
     cell_f64: Vec<[f64; 5]>,
+    /// Per entry of `cell_f64`: `1 / |n|`, rounded down by a margin, to turn plane values
+    /// into distances that are never overestimated.
+    cell_inv_norm: Vec<f64>,
     cell_off: Vec<u32>,
     scratch: ClipScratch,
 }
@@ -273,6 +281,7 @@ impl<'a> Cut<'a> {
             .max()
             .unwrap_or(0) as f64;
         let mut cell_f64 = Vec::new();
+        let mut cell_inv_norm = Vec::new();
         let mut cell_off = Vec::with_capacity(cx.cells.len());
         for cell in &cx.cells {
             cell_off.push(cell_f64.len() as u32);
@@ -283,6 +292,7 @@ impl<'a> Cut<'a> {
                 // is otherwise guarded by (evaluation of four terms errs by < 3 ε of it).
                 let err = ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON;
                 cell_f64.push([s * a, s * b, s * c, s * d, err]);
+                cell_inv_norm.push(SHRINK / (a * a + b * b + c * c).sqrt());
             }
         }
         let Buffers {
@@ -319,6 +329,7 @@ impl<'a> Cut<'a> {
             degenerate: 0,
             reversed_dropped: 0,
             cell_f64,
+            cell_inv_norm,
             cell_off,
             scratch,
         })
@@ -348,27 +359,46 @@ impl<'a> Cut<'a> {
 
     fn locate_all(&mut self) -> Result<(), FractureError> {
         // Walk in triangle order, each corner starting from a located neighbour's cell, so
-        // walks are a step or two long.
+        // walks are a step or two long. Each located vertex also keeps `room`, a lower
+        // bound on its distance (grid units) to every plane of its cell: a corner closer
+        // than that to the neighbour is in the same cell without any plane test (its
+        // room is what is left). A full walk measures the room again.
         let mut cells = vec![u32::MAX; self.grid.len()];
+        let mut room = vec![0.0f64; self.grid.len()];
         let mut current = 0u32;
+        let mut anchor = u32::MAX;
         for tri in &self.topo.triangles {
-            if let Some(&c) = tri
-                .iter()
-                .map(|&v| &cells[v as usize])
-                .find(|&&c| c != u32::MAX)
-            {
-                current = c;
+            if let Some(&v) = tri.iter().find(|&&v| cells[v as usize] != u32::MAX) {
+                current = cells[v as usize];
+                anchor = v;
             }
             for &v in tri {
-                if cells[v as usize] == u32::MAX {
-                    current = self.locate(&self.grid[v as usize], current)?;
-                    cells[v as usize] = current;
+                if cells[v as usize] != u32::MAX {
+                    continue;
                 }
+                let x = &self.grid[v as usize];
+                if anchor != u32::MAX && cells[anchor as usize] == current {
+                    let y = &self.grid[anchor as usize];
+                    let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
+                    let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
+                    let left = room[anchor as usize] - dist;
+                    if left > 0.0 {
+                        cells[v as usize] = current;
+                        room[v as usize] = left * SHRINK;
+                        anchor = v;
+                        continue;
+                    }
+                }
+                let (c, r) = self.locate(x, current)?;
+                current = c;
+                cells[v as usize] = c;
+                room[v as usize] = r;
+                anchor = v;
             }
         }
         for (v, c) in cells.iter_mut().enumerate() {
             if *c == u32::MAX {
-                current = self.locate(&self.grid[v], current)?;
+                current = self.locate(&self.grid[v], current)?.0;
                 *c = current;
             }
         }
@@ -376,22 +406,31 @@ impl<'a> Cut<'a> {
         Ok(())
     }
 
-    /// The cell containing grid point `x` (perturbed), walking from `start`.
-    fn locate(&self, x: &Coord, start: u32) -> Result<u32, FractureError> {
+    /// The cell containing grid point `x` (perturbed), walking from `start`, and a lower
+    /// bound on the distance from `x` to the cell's planes (0 when one is too close to
+    /// tell in `f64`).
+    fn locate(&self, x: &Coord, start: u32) -> Result<(u32, f64), FractureError> {
         let cx = self.cx;
         let mut c = start;
         let limit = 4 * cx.cells.len() + 16;
         let xf = [x[0] as f64, x[1] as f64, x[2] as f64];
         'walk: for _ in 0..limit {
             let base = self.cell_off[c as usize] as usize;
+            let mut room = f64::INFINITY;
             for (k, cp) in cx.cells[c as usize].planes.iter().enumerate() {
                 let [a, b, cc, d, err] = self.cell_f64[base + k];
                 let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
                 let s = if v > err {
                     1
                 } else if v < -err {
+                    // The exact value is below `v + err` < 0: at least this far away.
+                    let r = (-v - err) * self.cell_inv_norm[base + k];
+                    if r < room {
+                        room = r;
+                    }
                     -1
                 } else {
+                    room = 0.0;
                     let pl = &cx.planes[cp.plane as usize];
                     let s = sign_vertex(pl.eval(x), pl);
                     if cp.flip {
@@ -415,7 +454,7 @@ impl<'a> Cut<'a> {
                     continue 'walk;
                 }
             }
-            return Ok(c);
+            return Ok((c, room * SHRINK));
         }
         // A pattern whose walk does not converge: search every cell.
         for (i, cell) in cx.cells.iter().enumerate() {
@@ -425,7 +464,7 @@ impl<'a> Cut<'a> {
                 (if cp.flip { -s } else { s }) < 0
             });
             if inside {
-                return Ok(i as u32);
+                return Ok((i as u32, 0.0));
             }
         }
         Err(FractureError::Internal(

@@ -72,11 +72,14 @@ impl MassProperties {
             v += d;
             let s = p0 + p1 + p2;
             m1 += d * s;
-            let sq = |i: usize| p0[i] * p0[i] + p1[i] * p1[i] + p2[i] * p2[i] + s[i] * s[i];
-            m2 += d * DVec3::new(sq(0), sq(1), sq(2));
-            let cross =
-                |i: usize, j: usize| p0[i] * p0[j] + p1[i] * p1[j] + p2[i] * p2[j] + s[i] * s[j];
-            mx += d * DVec3::new(cross(0, 1), cross(1, 2), cross(2, 0));
+            // Per axis `a² + b² + c² + s²` and per axis pair `aᵢaⱼ + bᵢbⱼ + cᵢcⱼ + sᵢsⱼ`,
+            // summed left to right (the fields by name: indexing a `DVec3` costs a branch).
+            let sq = p0 * p0 + p1 * p1 + p2 * p2 + s * s;
+            m2 += d * sq;
+            let yzx = |p: DVec3| DVec3::new(p.y, p.z, p.x);
+            let (q0, q1, q2, qs) = (yzx(p0), yzx(p1), yzx(p2), yzx(s));
+            let cross = p0 * q0 + p1 * q1 + p2 * q2 + s * qs;
+            mx += d * cross;
         }
         let volume = v / 6.0;
         if volume.abs() < f64::MIN_POSITIVE {

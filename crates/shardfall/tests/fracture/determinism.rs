@@ -100,3 +100,82 @@ fn pinned_digest_of_a_cube() {
         set.fragments.len()
     );
 }
+
+/// A prepared mesh gives the one-shot bytes and stats, on every path of
+/// `fracture_prepared`: the fast one (closed by position, the grid welds nothing more),
+/// and the fallbacks (vertices the grid welds together, a mesh that is only closed on the
+/// grid, one that is not closed at all, one that reaches too far), errors included.
+#[test]
+fn prepared_mesh_matches_the_one_shot_cut() {
+    use shardfall::clip::PreparedMesh;
+    let (torus, pattern, placement) = case();
+    let wood = Pattern::wood(20, 3).unwrap();
+    // Two copies of a corner 1e-12 apart: distinct positions, one grid point.
+    let mut noisy = cuboid(DVec3::splat(0.4));
+    let n = noisy.positions.len() as u32;
+    noisy
+        .positions
+        .push(noisy.positions[0] + DVec3::splat(1e-12));
+    if let Some(normals) = &mut noisy.normals {
+        normals.push(normals[0]);
+    }
+    if let Some(uvs) = &mut noisy.uvs {
+        uvs.push(uvs[0]);
+    }
+    let t = noisy.indices.iter().position(|t| t.contains(&0)).unwrap();
+    for i in &mut noisy.indices[t] {
+        if *i == 0 {
+            *i = n;
+        }
+    }
+    // Closed by position, but two corners of different parts meet on one grid point.
+    let touching = shardfall::mesh::primitives::union_of_disjoint(&[
+        shardfall::mesh::primitives::box_at(DVec3::splat(-0.4), DVec3::ZERO),
+        shardfall::mesh::primitives::box_at(DVec3::splat(1e-12), DVec3::splat(0.4)),
+    ]);
+    let mut open = Solid::Torus(0.35, 10, 16).mesh();
+    open.indices.pop();
+    open.surfaces.pop();
+    let far = Placement {
+        scale: 1e-6,
+        ..placement
+    };
+    let cases: [(&str, &Mesh, &Pattern, &Placement); 6] = [
+        ("torus", &torus, &pattern, &placement),
+        ("torus, wood", &torus, &wood, &placement),
+        ("noisy corner", &noisy, &pattern, &placement),
+        ("touching boxes", &touching, &pattern, &placement),
+        ("open", &open, &pattern, &placement),
+        ("too far", &torus, &pattern, &far),
+    ];
+    let mut one_shot = Fracturer::new();
+    let mut prepared_cutter = Fracturer::new();
+    for (name, mesh, pattern, placement) in cases {
+        let prepared = PreparedMesh::new(mesh).unwrap();
+        assert_eq!(prepared.mesh(), mesh, "{name}");
+        let a = one_shot.fracture(mesh, pattern, placement, &options());
+        for call in 0..2 {
+            let b = prepared_cutter.fracture_prepared(&prepared, pattern, placement, &options());
+            match (&a, &b) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(set_digest(a), set_digest(b), "{name}, call {call}");
+                    assert_eq!(
+                        one_shot.last_stats(),
+                        prepared_cutter.last_stats(),
+                        "{name}"
+                    );
+                }
+                (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "{name}"),
+                _ => panic!("{name}: {a:?} against {b:?}"),
+            }
+        }
+    }
+    // Invalid meshes fail in preparation with the one-shot call's error.
+    let mut nan = cuboid(DVec3::ONE);
+    nan.positions[1].y = f64::NAN;
+    let a = Fracturer::new()
+        .fracture(&nan, &pattern, &placement, &options())
+        .unwrap_err();
+    let b = PreparedMesh::new(&nan).unwrap_err();
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+}
