@@ -197,7 +197,8 @@ pub(crate) struct Cut<'a> {
     /// into distances that are never overestimated.
     cell_inv_norm: Vec<f64>,
     cell_off: Vec<u32>,
-    scratch: ClipScratch,
+    /// Taken out (a pointer move) while a triangle is clipped.
+    scratch: Option<Box<ClipScratch>>,
 }
 
 /// Storage a [`Fracturer`](super::Fracturer) keeps between calls, so that a fracture
@@ -211,7 +212,7 @@ pub(crate) struct Buffers {
     surf_attrs: Vec<[Attr; 3]>,
     segs: Vec<(u32, Seg)>,
     crossings: Vec<(u32, Crossing)>,
-    scratch: ClipScratch,
+    scratch: Box<ClipScratch>,
 }
 
 /// Buffers reused across triangles.
@@ -331,7 +332,7 @@ impl<'a> Cut<'a> {
             cell_f64,
             cell_inv_norm,
             cell_off,
-            scratch,
+            scratch: Some(scratch),
         })
     }
 
@@ -344,15 +345,40 @@ impl<'a> Cut<'a> {
             surf_attrs: std::mem::take(&mut self.surf_attrs),
             segs: std::mem::take(&mut self.segs),
             crossings: std::mem::take(&mut self.crossings),
-            scratch: std::mem::take(&mut self.scratch),
+            scratch: self.scratch.take().unwrap_or_default(),
         };
     }
 
     /// Classifies every welded vertex, then copies or clips every triangle.
     pub fn run(&mut self) -> Result<(), FractureError> {
         self.locate_all()?;
-        for t in 0..self.topo.triangles.len() {
-            self.triangle(t as u32)?;
+        // Most triangles lie in one cell: they are decided and copied here, in one pass;
+        // only the others go through the clipper.
+        let topo = self.topo;
+        for (t, &w) in topo.triangles.iter().enumerate() {
+            if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+                self.degenerate += 1;
+                continue;
+            }
+            let comp = self.comp_of_tri[t];
+            if comp == DROPPED {
+                continue;
+            }
+            let cells = w.map(|v| self.vertex_cell[v as usize]);
+            if cells[0] == cells[1] && cells[1] == cells[2] {
+                // Convex cells: a triangle with all corners in one cell lies inside it.
+                // Welded vertices are their own pool vertices.
+                self.surf.push(SurfTri {
+                    cell: cells[0],
+                    comp,
+                    source: t as u32,
+                    v: w,
+                    attr: WHOLE,
+                });
+                self.whole += 1;
+                continue;
+            }
+            self.clip_triangle(t as u32, w, comp, cells)?;
         }
         Ok(())
     }
@@ -472,33 +498,19 @@ impl<'a> Cut<'a> {
         ))
     }
 
-    fn triangle(&mut self, t: u32) -> Result<(), FractureError> {
-        let w = self.topo.triangles[t as usize];
-        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
-            self.degenerate += 1;
-            return Ok(());
-        }
-        let comp = self.comp_of_tri[t as usize];
-        if comp == DROPPED {
-            return Ok(());
-        }
-        let cells = w.map(|v| self.vertex_cell[v as usize]);
-        if cells[0] == cells[1] && cells[1] == cells[2] {
-            // Convex cells: a triangle with all corners in one cell lies inside it. Welded
-            // vertices are their own pool vertices.
-            self.surf.push(SurfTri {
-                cell: cells[0],
-                comp,
-                source: t,
-                v: w,
-                attr: WHOLE,
-            });
-            self.whole += 1;
-            return Ok(());
-        }
+    /// Clips triangle `t` (welded corners `w`, in `cells`, not all one cell) by every
+    /// cell it meets.
+    #[inline(never)]
+    fn clip_triangle(
+        &mut self,
+        t: u32,
+        w: [u32; 3],
+        comp: u32,
+        cells: [u32; 3],
+    ) -> Result<(), FractureError> {
         let orig = self.mesh.indices[t as usize];
         self.clipped += 1;
-        let mut sc = std::mem::take(&mut self.scratch);
+        let mut sc = self.scratch.take().unwrap_or_default();
         let x = w.map(|v| self.grid[v as usize]);
         let mut vals = std::mem::take(&mut sc.vals);
         vals.clear();
@@ -553,7 +565,7 @@ impl<'a> Cut<'a> {
         sc.visited = visited;
         sc.vals = ctx.vals;
         sc.tri_points = ctx.tri_points;
-        self.scratch = sc;
+        self.scratch = Some(sc);
         Ok(())
     }
 
