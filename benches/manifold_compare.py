@@ -23,7 +23,9 @@ Modes:
       and writes the results as JSON. When the `fracture_timing` example is built
       beside the CLI, the same cut in a warm process (median of 20, complex cached) is
       timed too: manifold3d runs warm in this process, so that is the like-for-like
-      figure.
+      figure; and once more with `--prepared` (the mesh validated and analysed once,
+      outside the timing, by `PreparedMesh`: what an engine blasting a loaded object
+      pays per blast).
 
 Cell planes: a plane with `neighbor = j >= 0` is taken as the perpendicular bisector
 of sites i and j (across the grain for wood: z dropped), which is what shardfall's
@@ -273,11 +275,16 @@ def bench(args):
                 # program that fractures more than once runs it; manifold3d below is
                 # timed warm too.
                 warm = None
+                warm_prepared = None
                 timing = find_timing(cli)
                 if timing:
                     out = run([timing, path, str(cells)])
                     found = re.search(r"median ([0-9.]+) ms", out)
                     warm = float(found.group(1)) if found else None
+                    # The mesh prepared once (`PreparedMesh`), then cut the same way.
+                    out = run([timing, path, str(cells), "--prepared"])
+                    found = re.search(r"median ([0-9.]+) ms", out)
+                    warm_prepared = float(found.group(1)) if found else None
                 pattern = json.loads(pattern_path.read_text())
                 theirs = []
                 for _ in range(args.runs):
@@ -292,13 +299,15 @@ def bench(args):
                     "shardfall_ms": statistics.median(ours),
                     "shardfall_prepare_ms": statistics.median(prep),
                     "shardfall_warm_ms": warm,
+                    "shardfall_warm_prepared_ms": warm_prepared,
                     "manifold3d_ms": statistics.median(theirs),
                     "runs": args.runs,
                 }
                 results.append(row)
                 print(
                     f"{name:>15} {cells:>4} cells: shardfall {row['shardfall_ms']:9.1f} ms (+{row['shardfall_prepare_ms']:.1f} prepare; "
-                    f"warm {warm if warm is not None else float('nan'):.2f} ms), "
+                    f"warm {warm if warm is not None else float('nan'):.2f} ms, "
+                    f"prepared {warm_prepared if warm_prepared is not None else float('nan'):.2f} ms), "
                     f"manifold3d {row['manifold3d_ms']:9.1f} ms ({row['fragments']} fragments)",
                     flush=True,
                 )

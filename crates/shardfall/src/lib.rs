@@ -16,6 +16,13 @@
 //! let set = fracturer.fracture(&mesh, &pattern, &placement, &FractureOptions::default()).unwrap();
 //! let total: f64 = set.fragments.iter().map(|f| f.mass.volume).sum();
 //! assert!((total - 1.0).abs() < 1e-9);
+//!
+//! // An object blasted many times is validated and analysed once; the cut is the same.
+//! let prepared = PreparedMesh::new(&mesh).unwrap();
+//! let again = fracturer
+//!     .fracture_prepared(&prepared, &pattern, &placement, &FractureOptions::default())
+//!     .unwrap();
+//! assert_eq!(again.fragments.len(), set.fragments.len());
 //! ```
 //!
 //! Modules follow the pipeline: [`mesh`] → [`pattern`] → [`placement`] → [`clip`] →

@@ -104,10 +104,11 @@ impl Cut<'_> {
         let mut fragments = Vec::new();
         let mut dust = 0usize;
         scratch.prepare(self.pool.pos.len(), self.mesh.positions.len());
-        let mut tris: Vec<(Src, [u32; 3])> = Vec::new();
-        let mut piece_of: Vec<u32> = Vec::new();
-        let mut members: Vec<u32> = Vec::new();
-        let mut piece_start: Vec<u32> = Vec::new();
+        // Group buffers, kept by the scratch between calls (cleared before each use).
+        let mut tris = std::mem::take(&mut scratch.tris);
+        let mut piece_of = std::mem::take(&mut scratch.piece_of);
+        let mut members = std::mem::take(&mut scratch.members);
+        let mut piece_start = std::mem::take(&mut scratch.piece_start);
         let mut next_side = 0;
         for &((cell, comp), (r0, r1)) in &groups {
             tris.clear();
@@ -221,6 +222,10 @@ impl Cut<'_> {
                 });
             }
         }
+        scratch.tris = tris;
+        scratch.piece_of = piece_of;
+        scratch.members = members;
+        scratch.piece_start = piece_start;
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
             eprintln!(
                 "  caps {:.2} pieces {:.2}",
@@ -488,6 +493,11 @@ pub(crate) struct Scratch {
     orig_stamp: Vec<u32>,
     orig_idx: Vec<u32>,
     serial: u32,
+    /// The triangles of one group, their pieces, and the triangles by piece.
+    tris: Vec<(Src, [u32; 3])>,
+    piece_of: Vec<u32>,
+    members: Vec<u32>,
+    piece_start: Vec<u32>,
 }
 
 impl Scratch {

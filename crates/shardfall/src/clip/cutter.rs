@@ -128,6 +128,11 @@ const COMPLEX_CACHE: usize = 16;
 /// A reusable cutter: keeps the exact cell complexes of the patterns it used last (up to
 /// 16, least recently used dropped first) and its scratch buffers between calls (like
 /// lyon's tessellators).
+///
+/// Two entry points give the same output: [`Fracturer::fracture`] takes a plain mesh and
+/// validates and analyses it on every call; [`Fracturer::fracture_prepared`] takes a
+/// [`PreparedMesh`] that did that work once (the mesh-side counterpart of
+/// [`Fracturer::prepare`], which does the pattern side).
 #[derive(Default)]
 pub struct Fracturer {
     stats: FractureStats,
