@@ -343,11 +343,20 @@ fn check_inputs(placement: &Placement, options: &FractureOptions) -> Result<(), 
 
 /// The components of a closed welded mesh, as the cut takes them: cavities joined to
 /// their hosts, one triangle of each reversed pair marked dropped.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 struct Closed {
     count: usize,
     comp_of_tri: Vec<u32>,
     reversed: usize,
+}
+
+impl std::fmt::Debug for Closed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Closed")
+            .field("components", &self.count)
+            .field("reversed_pairs", &self.reversed)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Closed {
@@ -372,7 +381,7 @@ impl Closed {
 /// [`Fracturer::fracture_prepared`] then does only the work that depends on the
 /// placement and the pattern, and gives exactly the output of [`Fracturer::fracture`]
 /// on the same mesh.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct PreparedMesh {
     mesh: Mesh,
     /// Welded by exact position (bits), positions as given, in order of first appearance.
@@ -380,6 +389,16 @@ pub struct PreparedMesh {
     /// `None` when the mesh is not closed by exact position (it may still be closed once
     /// snapped to the grid: such meshes take the one-shot path).
     closed: Option<Closed>,
+}
+
+impl std::fmt::Debug for PreparedMesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PreparedMesh")
+            .field("triangles", &self.mesh.indices.len())
+            .field("welded_vertices", &self.topo.welded_positions.len())
+            .field("closed", &self.closed)
+            .finish_non_exhaustive()
+    }
 }
 
 impl PreparedMesh {
