@@ -566,16 +566,12 @@ fn weld_on_grid(
 /// [`GRID`], rounded half away from zero (`f64::round`, without its library call: the
 /// fraction `x - trunc(x)` is exact below 2^52).
 fn snap(q: glam::DVec3) -> Coord {
+    // Without branches: the halves fall either way at random, which a branch predictor
+    // would pay for.
     let round = |x: f64| {
         let i = x as i64;
         let f = x - i as f64;
-        if f >= 0.5 {
-            i + 1
-        } else if f <= -0.5 {
-            i - 1
-        } else {
-            i
-        }
+        i + i64::from(f >= 0.5) - i64::from(f <= -0.5)
     };
     [round(q.x * GRID), round(q.y * GRID), round(q.z * GRID)]
 }
