@@ -277,6 +277,8 @@ impl Cut<'_> {
     }
 
     /// The mesh of one piece and its bounds.
+    // Out of line (one call per piece / per fracture): no cost, and profiles see it.
+    #[inline(never)]
     fn piece_mesh(
         &self,
         tris: &[(Src, [u32; 3])],

@@ -110,6 +110,8 @@ impl Cut<'_> {
 
     /// Builds every cap the fragments need. `touched`: the `(cell, comp)` pairs with a
     /// surface triangle, ascending.
+    // Out of line (one call per piece / per fracture): no cost, and profiles see it.
+    #[inline(never)]
     pub(crate) fn build_caps(&mut self, touched: &[(u32, u32)]) -> Result<Caps, FractureError> {
         let mut ctx = CapCtx {
             segs: Grouped::new(self.cx.faces.len(), &self.segs),
