@@ -259,10 +259,9 @@ impl Fracturer {
     ) -> Result<FragmentSet, FractureError> {
         check_inputs(placement, options)?;
         let t0 = std::time::Instant::now();
-        let (Some(closed), Some(grid)) = (
-            prepared.closed.as_ref(),
-            snap_welded(&prepared.topo.welded_positions, placement),
-        ) else {
+        let Some((closed, grid)) = prepared.closed.as_ref().and_then(|closed| {
+            snap_welded(&prepared.topo.welded_positions, placement).map(|grid| (closed, grid))
+        }) else {
             return self.fracture(&prepared.mesh, pattern, placement, options);
         };
         let t1 = std::time::Instant::now();
