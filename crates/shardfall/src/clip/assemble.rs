@@ -44,10 +44,12 @@ impl Cut<'_> {
                 fill[t.cell as usize] += 1;
             }
         }
-        for c in 0..ncells {
-            let slice = &mut order[cell_start[c] as usize..cell_start[c + 1] as usize];
-            if slice.len() > 1 {
-                slice.sort_by_key(|&i| self.surf[i as usize].comp);
+        if self.comps > 1 {
+            for c in 0..ncells {
+                let slice = &mut order[cell_start[c] as usize..cell_start[c + 1] as usize];
+                if slice.len() > 1 {
+                    slice.sort_by_key(|&i| self.surf[i as usize].comp);
+                }
             }
         }
         // (cell, comp) of every group with a surface triangle, ascending, and its range.
@@ -102,10 +104,11 @@ impl Cut<'_> {
         let mut fragments = Vec::new();
         let mut dust = 0usize;
         scratch.prepare(self.pool.pos.len(), self.mesh.positions.len());
-        let mut tris: Vec<(Src, [u32; 3])> = Vec::new();
-        let mut piece_of: Vec<u32> = Vec::new();
-        let mut members: Vec<u32> = Vec::new();
-        let mut piece_start: Vec<u32> = Vec::new();
+        // Group buffers, kept by the scratch between calls (cleared before each use).
+        let mut tris = std::mem::take(&mut scratch.tris);
+        let mut piece_of = std::mem::take(&mut scratch.piece_of);
+        let mut members = std::mem::take(&mut scratch.members);
+        let mut piece_start = std::mem::take(&mut scratch.piece_start);
         let mut next_side = 0;
         for &((cell, comp), (r0, r1)) in &groups {
             tris.clear();
@@ -219,6 +222,10 @@ impl Cut<'_> {
                 });
             }
         }
+        scratch.tris = tris;
+        scratch.piece_of = piece_of;
+        scratch.members = members;
+        scratch.piece_start = piece_start;
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
             eprintln!(
                 "  caps {:.2} pieces {:.2}",
@@ -270,6 +277,8 @@ impl Cut<'_> {
     }
 
     /// The mesh of one piece and its bounds.
+    // Out of line (one call per piece / per fracture): no cost, and profiles see it.
+    #[inline(never)]
     fn piece_mesh(
         &self,
         tris: &[(Src, [u32; 3])],
@@ -486,6 +495,11 @@ pub(crate) struct Scratch {
     orig_stamp: Vec<u32>,
     orig_idx: Vec<u32>,
     serial: u32,
+    /// The triangles of one group, their pieces, and the triangles by piece.
+    tris: Vec<(Src, [u32; 3])>,
+    piece_of: Vec<u32>,
+    members: Vec<u32>,
+    piece_start: Vec<u32>,
 }
 
 impl Scratch {

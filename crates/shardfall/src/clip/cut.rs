@@ -124,6 +124,11 @@ pub(crate) struct SurfTri {
     pub attr: u32,
 }
 
+/// Relative margins of the distance bounds in [`Cut::locate`]: distances are multiplied by
+/// `GROW` and rooms by `SHRINK`, far more than the few ulps their `f64` evaluation errs by.
+const GROW: f64 = 1.0 + 1e-9;
+const SHRINK: f64 = 1.0 - 1e-9;
+
 /// Component of an input triangle left out of the cut (one of a reversed pair).
 pub(crate) const DROPPED: u32 = u32::MAX;
 
@@ -188,8 +193,12 @@ pub(crate) struct Cut<'a> {
     /// `[n, d, err]`, oriented out of the cell, where `err` bounds the rounding error of
     /// `n·x + d` in `f64` at any mesh vertex: a value beyond `±err` has the exact sign.
     cell_f64: Vec<[f64; 5]>,
+    /// Per entry of `cell_f64`: `1 / |n|`, rounded down by a margin, to turn plane values
+    /// into distances that are never overestimated.
+    cell_inv_norm: Vec<f64>,
     cell_off: Vec<u32>,
-    scratch: ClipScratch,
+    /// Taken out (a pointer move) while a triangle is clipped.
+    scratch: Option<Box<ClipScratch>>,
 }
 
 /// Storage a [`Fracturer`](super::Fracturer) keeps between calls, so that a fracture
@@ -203,7 +212,7 @@ pub(crate) struct Buffers {
     surf_attrs: Vec<[Attr; 3]>,
     segs: Vec<(u32, Seg)>,
     crossings: Vec<(u32, Crossing)>,
-    scratch: ClipScratch,
+    scratch: Box<ClipScratch>,
 }
 
 /// Buffers reused across triangles.
@@ -273,6 +282,7 @@ impl<'a> Cut<'a> {
             .max()
             .unwrap_or(0) as f64;
         let mut cell_f64 = Vec::new();
+        let mut cell_inv_norm = Vec::new();
         let mut cell_off = Vec::with_capacity(cx.cells.len());
         for cell in &cx.cells {
             cell_off.push(cell_f64.len() as u32);
@@ -283,6 +293,7 @@ impl<'a> Cut<'a> {
                 // is otherwise guarded by (evaluation of four terms errs by < 3 ε of it).
                 let err = ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON;
                 cell_f64.push([s * a, s * b, s * c, s * d, err]);
+                cell_inv_norm.push(SHRINK / (a * a + b * b + c * c).sqrt());
             }
         }
         let Buffers {
@@ -319,8 +330,9 @@ impl<'a> Cut<'a> {
             degenerate: 0,
             reversed_dropped: 0,
             cell_f64,
+            cell_inv_norm,
             cell_off,
-            scratch,
+            scratch: Some(scratch),
         })
     }
 
@@ -333,42 +345,86 @@ impl<'a> Cut<'a> {
             surf_attrs: std::mem::take(&mut self.surf_attrs),
             segs: std::mem::take(&mut self.segs),
             crossings: std::mem::take(&mut self.crossings),
-            scratch: std::mem::take(&mut self.scratch),
+            scratch: self.scratch.take().unwrap_or_default(),
         };
     }
 
     /// Classifies every welded vertex, then copies or clips every triangle.
     pub fn run(&mut self) -> Result<(), FractureError> {
         self.locate_all()?;
-        for t in 0..self.topo.triangles.len() {
-            self.triangle(t as u32)?;
+        // Most triangles lie in one cell: they are decided and copied here, in one pass;
+        // only the others go through the clipper.
+        let topo = self.topo;
+        for (t, &w) in topo.triangles.iter().enumerate() {
+            if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+                self.degenerate += 1;
+                continue;
+            }
+            let comp = self.comp_of_tri[t];
+            if comp == DROPPED {
+                continue;
+            }
+            let cells = w.map(|v| self.vertex_cell[v as usize]);
+            if cells[0] == cells[1] && cells[1] == cells[2] {
+                // Convex cells: a triangle with all corners in one cell lies inside it.
+                // Welded vertices are their own pool vertices.
+                self.surf.push(SurfTri {
+                    cell: cells[0],
+                    comp,
+                    source: t as u32,
+                    v: w,
+                    attr: WHOLE,
+                });
+                self.whole += 1;
+                continue;
+            }
+            self.clip_triangle(t as u32, w, comp, cells)?;
         }
         Ok(())
     }
 
     fn locate_all(&mut self) -> Result<(), FractureError> {
         // Walk in triangle order, each corner starting from a located neighbour's cell, so
-        // walks are a step or two long.
+        // walks are a step or two long. Each located vertex also keeps `room`, a lower
+        // bound on its distance (grid units) to every plane of its cell: a corner closer
+        // than that to the neighbour is in the same cell without any plane test (its
+        // room is what is left). A full walk measures the room again.
         let mut cells = vec![u32::MAX; self.grid.len()];
+        let mut room = vec![0.0f64; self.grid.len()];
         let mut current = 0u32;
+        let mut anchor = u32::MAX;
         for tri in &self.topo.triangles {
-            if let Some(&c) = tri
-                .iter()
-                .map(|&v| &cells[v as usize])
-                .find(|&&c| c != u32::MAX)
-            {
-                current = c;
+            if let Some(&v) = tri.iter().find(|&&v| cells[v as usize] != u32::MAX) {
+                current = cells[v as usize];
+                anchor = v;
             }
             for &v in tri {
-                if cells[v as usize] == u32::MAX {
-                    current = self.locate(&self.grid[v as usize], current)?;
-                    cells[v as usize] = current;
+                if cells[v as usize] != u32::MAX {
+                    continue;
                 }
+                let x = &self.grid[v as usize];
+                if anchor != u32::MAX && cells[anchor as usize] == current {
+                    let y = &self.grid[anchor as usize];
+                    let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
+                    let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
+                    let left = room[anchor as usize] - dist;
+                    if left > 0.0 {
+                        cells[v as usize] = current;
+                        room[v as usize] = left * SHRINK;
+                        anchor = v;
+                        continue;
+                    }
+                }
+                let (c, r) = self.locate(x, current)?;
+                current = c;
+                cells[v as usize] = c;
+                room[v as usize] = r;
+                anchor = v;
             }
         }
         for (v, c) in cells.iter_mut().enumerate() {
             if *c == u32::MAX {
-                current = self.locate(&self.grid[v], current)?;
+                current = self.locate(&self.grid[v], current)?.0;
                 *c = current;
             }
         }
@@ -376,22 +432,31 @@ impl<'a> Cut<'a> {
         Ok(())
     }
 
-    /// The cell containing grid point `x` (perturbed), walking from `start`.
-    fn locate(&self, x: &Coord, start: u32) -> Result<u32, FractureError> {
+    /// The cell containing grid point `x` (perturbed), walking from `start`, and a lower
+    /// bound on the distance from `x` to the cell's planes (0 when one is too close to
+    /// tell in `f64`).
+    fn locate(&self, x: &Coord, start: u32) -> Result<(u32, f64), FractureError> {
         let cx = self.cx;
         let mut c = start;
         let limit = 4 * cx.cells.len() + 16;
         let xf = [x[0] as f64, x[1] as f64, x[2] as f64];
         'walk: for _ in 0..limit {
             let base = self.cell_off[c as usize] as usize;
+            let mut room = f64::INFINITY;
             for (k, cp) in cx.cells[c as usize].planes.iter().enumerate() {
                 let [a, b, cc, d, err] = self.cell_f64[base + k];
                 let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
                 let s = if v > err {
                     1
                 } else if v < -err {
+                    // The exact value is below `v + err` < 0: at least this far away.
+                    let r = (-v - err) * self.cell_inv_norm[base + k];
+                    if r < room {
+                        room = r;
+                    }
                     -1
                 } else {
+                    room = 0.0;
                     let pl = &cx.planes[cp.plane as usize];
                     let s = sign_vertex(pl.eval(x), pl);
                     if cp.flip {
@@ -415,7 +480,7 @@ impl<'a> Cut<'a> {
                     continue 'walk;
                 }
             }
-            return Ok(c);
+            return Ok((c, room * SHRINK));
         }
         // A pattern whose walk does not converge: search every cell.
         for (i, cell) in cx.cells.iter().enumerate() {
@@ -425,7 +490,7 @@ impl<'a> Cut<'a> {
                 (if cp.flip { -s } else { s }) < 0
             });
             if inside {
-                return Ok(i as u32);
+                return Ok((i as u32, 0.0));
             }
         }
         Err(FractureError::Internal(
@@ -433,33 +498,19 @@ impl<'a> Cut<'a> {
         ))
     }
 
-    fn triangle(&mut self, t: u32) -> Result<(), FractureError> {
-        let w = self.topo.triangles[t as usize];
-        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
-            self.degenerate += 1;
-            return Ok(());
-        }
-        let comp = self.comp_of_tri[t as usize];
-        if comp == DROPPED {
-            return Ok(());
-        }
-        let cells = w.map(|v| self.vertex_cell[v as usize]);
-        if cells[0] == cells[1] && cells[1] == cells[2] {
-            // Convex cells: a triangle with all corners in one cell lies inside it. Welded
-            // vertices are their own pool vertices.
-            self.surf.push(SurfTri {
-                cell: cells[0],
-                comp,
-                source: t,
-                v: w,
-                attr: WHOLE,
-            });
-            self.whole += 1;
-            return Ok(());
-        }
+    /// Clips triangle `t` (welded corners `w`, in `cells`, not all one cell) by every
+    /// cell it meets.
+    #[inline(never)]
+    fn clip_triangle(
+        &mut self,
+        t: u32,
+        w: [u32; 3],
+        comp: u32,
+        cells: [u32; 3],
+    ) -> Result<(), FractureError> {
         let orig = self.mesh.indices[t as usize];
         self.clipped += 1;
-        let mut sc = std::mem::take(&mut self.scratch);
+        let mut sc = self.scratch.take().unwrap_or_default();
         let x = w.map(|v| self.grid[v as usize]);
         let mut vals = std::mem::take(&mut sc.vals);
         vals.clear();
@@ -514,7 +565,7 @@ impl<'a> Cut<'a> {
         sc.visited = visited;
         sc.vals = ctx.vals;
         sc.tri_points = ctx.tri_points;
-        self.scratch = sc;
+        self.scratch = Some(sc);
         Ok(())
     }
 
