@@ -23,9 +23,11 @@ mod check;
 mod data;
 pub mod fixtures;
 pub mod fuzz;
+mod solids;
 mod temp;
 
 pub use cells::{check_bond_areas, check_inside_cell, check_shared_vertices, point_in_cell};
 pub use check::{check_closed_manifold, check_oriented_outward, volume};
 pub use data::{data_dir, digest, require_data};
+pub use solids::signed_difference;
 pub use temp::TempDir;

@@ -18,7 +18,9 @@ use shardfall::object::{fracture_object, Mode, ObjectError, ObjectOptions, Objec
 use shardfall::pattern::{Pattern, SitePacking};
 use shardfall::placement::Placement;
 use shardfall::winding::{solid_volume_by_sampling, WindingNumber};
-use shardfall_testkit::{check_closed_manifold, check_oriented_outward, data_dir, fixtures};
+use shardfall_testkit::{
+    check_closed_manifold, check_oriented_outward, data_dir, fixtures, signed_difference,
+};
 
 fn concrete() -> Pattern {
     Pattern::concrete(32, 7, SitePacking::Uniform).unwrap()
@@ -269,35 +271,6 @@ fn keep_triangles(mesh: &Mesh, keep: impl Fn([DVec3; 3]) -> bool) -> Mesh {
     open
 }
 
-/// `∫ (1[a inside] − 1[b inside])` over `bounds`, by one jittered point in each of `n³`
-/// cells, and its standard error (the indicator difference is nonzero only between
-/// the two surfaces, so this resolves differences far below the sampling error of
-/// either volume).
-fn signed_difference(
-    a: &WindingNumber,
-    b: &WindingNumber,
-    bounds: (DVec3, DVec3),
-    n: usize,
-) -> (f64, f64) {
-    let (lo, hi) = bounds;
-    let cell = (hi - lo) / n as f64;
-    let mut rng = shardfall::math::rng::Rng::new(3);
-    let (mut sum, mut sq) = (0i64, 0i64);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                let jitter = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64());
-                let p = lo + (DVec3::new(i as f64, j as f64, k as f64) + jitter) * cell;
-                let d = i64::from(a.inside(p)) - i64::from(b.inside(p));
-                sum += d;
-                sq += d * d;
-            }
-        }
-    }
-    let dv = cell.x * cell.y * cell.z;
-    (sum as f64 * dv, (sq as f64).sqrt() * dv)
-}
-
 /// Fractures `open` with every hole left to the winding-number part path (repair fills
 /// at most 3-edge holes first), and returns the fragments' total and the volume by which
 /// their solid differs from the winding-number solid of `open` (sampled in `near`, the
@@ -316,7 +289,7 @@ fn refilled_difference(open: &Mesh, near: (DVec3, DVec3), fit: bool) -> (f64, f6
     }
     let frag = WindingNumber::new(&all).unwrap();
     let wn = WindingNumber::new(open).unwrap();
-    let (d, err) = signed_difference(&frag, &wn, near, 80);
+    let (d, err) = signed_difference(&frag, &wn, near, 80, 3);
     (set.total_volume(), d, err)
 }
 

@@ -18,7 +18,10 @@ use glam::DVec3;
 use proptest::prelude::*;
 use shardfall::mesh::{io, primitives, Mesh, SurfaceId};
 use shardfall::repair::{repair, repair_object, RepairError, RepairOptions, Repaired};
-use shardfall_testkit::{check_closed_manifold, check_oriented_outward, data_dir, volume};
+use shardfall::winding::WindingNumber;
+use shardfall_testkit::{
+    check_closed_manifold, check_oriented_outward, data_dir, signed_difference, volume,
+};
 
 /// Exact-position key.
 fn key(p: DVec3) -> [u64; 3] {
@@ -141,6 +144,13 @@ fn without(mesh: &Mesh, drop: &[usize]) -> Mesh {
         !drop.contains(&(t - 1))
     });
     m.surfaces.truncate(m.indices.len());
+    m
+}
+
+/// `mesh` without the triangles `drop`, unused vertices removed.
+fn without_all(mesh: &Mesh, drop: &[usize]) -> Mesh {
+    let mut m = without(mesh, drop);
+    m.compact();
     m
 }
 
@@ -601,5 +611,75 @@ fn real_data_every_file() {
                 Err(e) => eprintln!("{name} [{}]: error: {e}", node.name),
             }
         }
+    }
+}
+
+/// Regression (found by `prop_curved_caps_fitted_to_the_level`): a cap of almost half the
+/// sphere, whose zigzag loop lets the winding number's gradient near the loop lead
+/// patch vertices around the boundary curve and out of the sphere (the fitted solid came
+/// out 5 % too large). Steps that do not bring w closer to ½ are no longer taken.
+#[test]
+fn hole_of_almost_a_hemisphere_is_fitted_to_the_level() {
+    let axis = DVec3::new(0.0, 0.085_827_295, 0.481_883_852).normalize();
+    let sphere = primitives::icosphere(3, 1.0);
+    let cap: Vec<usize> = (0..sphere.triangle_count())
+        .filter(|&t| sphere.triangle(t).iter().any(|p| p.dot(axis) > 0.033))
+        .collect();
+    let open = without_all(&sphere, &cap);
+    let fitted = run(&open, &RepairOptions::default());
+    assert!(fitted.report.fill_vertices_fitted > 0, "{}", fitted.report);
+    let wn = WindingNumber::new(&open).unwrap();
+    let bounds = (DVec3::splat(-1.05), DVec3::splat(1.05));
+    let (d, e) = signed_difference(
+        &WindingNumber::new(&fitted.mesh).unwrap(),
+        &wn,
+        bounds,
+        60,
+        9,
+    );
+    let v = volume(&fitted.mesh);
+    assert!(d.abs() <= 2e-3 * v + 3.0 * e, "differs by {d} ± {e} of {v}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    /// A sphere missing a random cap (any direction, a tenth to half of its height):
+    /// the patch is refined and fitted, the result is closed, outward and manifold,
+    /// and its solid matches the one the open surface's winding number defines to
+    /// 2e-3 of the volume, no worse than the flat lid on the loop (compared by
+    /// sampling where the two inside tests disagree).
+    #[test]
+    fn prop_curved_caps_fitted_to_the_level(
+        dir in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+        height in 0.2..1.0f64,
+    ) {
+        let axis = DVec3::new(dir.0, dir.1, dir.2).try_normalize().unwrap_or(DVec3::Y);
+        let sphere = primitives::icosphere(3, 1.0);
+        let cap: Vec<usize> = (0..sphere.triangle_count())
+            .filter(|&t| sphere.triangle(t).iter().any(|p| p.dot(axis) > 1.0 - height))
+            .collect();
+        let open = without_all(&sphere, &cap);
+        let fitted = run(&open, &RepairOptions::default());
+        let flat = run(&open, &RepairOptions::default().with_fit_holes(false));
+        prop_assert!(fitted.report.closed_after, "{}", fitted.report);
+        check_oriented_outward(&fitted.mesh).unwrap();
+        prop_assert_eq!(flat.report.fill_vertices, 0);
+        let wn = WindingNumber::new(&open).unwrap();
+        let bounds = (DVec3::splat(-1.05), DVec3::splat(1.05));
+        let diff = |m: &Mesh| {
+            signed_difference(&WindingNumber::new(m).unwrap(), &wn, bounds, 60, 9)
+        };
+        let (d_fit, e_fit) = diff(&fitted.mesh);
+        let (d_flat, e_flat) = diff(&flat.mesh);
+        let v = volume(&fitted.mesh);
+        prop_assert!(
+            d_fit.abs() <= 2e-3 * v + 3.0 * e_fit,
+            "fitted differs by {} ± {} of {}; flat by {}", d_fit, e_fit, v, d_flat
+        );
+        prop_assert!(
+            d_fit.abs() <= d_flat.abs() + 3.0 * (e_fit + e_flat),
+            "fitted differs by {}, flat by {}", d_fit, d_flat
+        );
     }
 }

@@ -9,14 +9,17 @@
 //! patch over a large curved hole counts too much or too little volume.
 //!
 //! - [`refine`]: interior vertices as in Liepa 2003 ("Filling holes in meshes"): a
-//!   triangle whose centroid is farther than `σ/√2` from each of its corners (σ the
-//!   interpolated edge length of the surrounding mesh) is split at its centroid, and
-//!   edges are swapped until the patch is Delaunay (opposite angles summing to at most
-//!   π), in rounds until nothing splits. Loop edges and edges of the mesh are never
+//!   triangle whose centroid is farther than `σ/√2` from each of its corners (σ
+//!   interpolated from the loop's edge lengths, but at least the given minimum: the level
+//!   curves on the scale of the hole, not of the mesh's edges) is split at its centroid,
+//!   and edges are swapped until the patch is Delaunay (opposite angles summing to at
+//!   most π), in rounds until nothing splits. Loop edges and edges of the mesh are never
 //!   created or swapped.
-//! - [`fit`]: each interior vertex moves along its patch normal to the nearest point
-//!   where `w = ½`, found by stepping to a sign change and regula falsi (Illinois). A
-//!   patch whose triangles would flip is left where it was.
+//! - [`estimate`]: the patch's volume against the level to first order, so that patches
+//!   already close to it are left alone.
+//! - [`fit`]: in rounds, each interior vertex steps down the winding number's gradient
+//!   towards `w = ½` (regula falsi once the level is within reach), the patch is relaxed
+//!   tangentially while it still moves, and steps that would flip a triangle are undone.
 
 use glam::DVec3;
 
@@ -39,7 +42,8 @@ pub(crate) struct NewVertex {
     /// Normals and UVs are the mean of these vertices' (patch ids: split ids, or
     /// `NEW | k` for earlier new vertices).
     pub parents: Vec<u32>,
-    /// Interpolated edge length of the surrounding mesh here.
+    /// Target edge length here (interpolated from the loop's, at least the minimum
+    /// given to [`refine`]); [`fit`] steps at most twice this per round.
     pub sigma: f64,
 }
 
@@ -294,6 +298,12 @@ pub(crate) enum Fit {
     Rejected,
 }
 
+/// A vertex may move this many times its distance to the loop.
+const REACH: f64 = 4.0;
+
+/// Fraction of a patch's vertices that must end on the level for the fit to be kept.
+const MIN_ON_LEVEL: f64 = 0.9;
+
 /// Rounds of [`fit`] at most.
 const FIT_ROUNDS: usize = 24;
 
@@ -303,8 +313,10 @@ const FIT_ROUNDS: usize = 24;
 /// once the level is within reach), then the patch is relaxed tangentially (each vertex
 /// towards the mean of its neighbours, within its tangent plane) so its triangles keep
 /// their shape while it bulges; a vertex whose move would flip one of its triangles
-/// stays where it was that round. A patch with a vertex farther than `limit` from its
-/// start, or a collapsed triangle, is put back ([`Fit::Rejected`]).
+/// stays where it was that round; one carried farther from its start than [`REACH`] ×
+/// its distance to the loop (or `limit`) stays where it was from then on. A patch with a
+/// collapsed triangle, or with fewer than [`MIN_ON_LEVEL`] of its vertices on the level
+/// in the end, is put back ([`Fit::Rejected`]).
 pub(crate) fn fit(
     wn: &WindingNumber,
     pos: &mut [DVec3],
@@ -339,8 +351,30 @@ pub(crate) fn fit(
         (b - a).cross(c - a)
     };
     let start: Vec<DVec3> = pos[movable.clone()].to_vec();
+    // How far each vertex may go: REACH × its distance to the loop (the level leaves the
+    // loop at an angle, and near the loop it is ill-defined: it turns around the
+    // boundary curve), at most `limit`.
+    let mut boundary: Vec<u32> = tris
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|&v| local(v).is_none())
+        .collect();
+    boundary.sort_unstable();
+    boundary.dedup();
+    let reach: Vec<f64> = start
+        .iter()
+        .map(|p| {
+            let d = boundary
+                .iter()
+                .map(|&b| (pos[b as usize] - *p).length())
+                .fold(f64::INFINITY, f64::min);
+            (REACH * d).min(limit)
+        })
+        .collect();
     let tol = 1e-4;
     let mut on_level = vec![false; m];
+    let mut frozen = vec![false; m];
     for round in 0..FIT_ROUNDS {
         let faces: Vec<DVec3> = tris.iter().map(|t| face(pos, t)).collect();
         let normal = |k: usize| -> Option<DVec3> {
@@ -355,6 +389,9 @@ pub(crate) fn fit(
         let mut largest = 0.0f64;
         let old: Vec<DVec3> = pos[movable.clone()].to_vec();
         for k in 0..m {
+            if frozen[k] {
+                continue;
+            }
             let p0 = old[k];
             let f0 = wn.at(p0) - 0.5;
             if f0.abs() <= tol {
@@ -362,8 +399,10 @@ pub(crate) fn fit(
                 continue;
             }
             on_level[k] = false;
-            // Outward: down the winding number's gradient (forward differences), which
-            // near the level is its normal; the patch normal only breaks a flat tie.
+            // Along the patch normal, oriented outward by the winding number's gradient
+            // (forward differences). Near the loop the gradient turns around the
+            // boundary curve; where it is nearly tangent to the patch the vertex waits
+            // for its neighbours (relaxation) instead.
             let h = 0.05 * sigma[k];
             let w0 = f0 + 0.5;
             let grad = DVec3::new(
@@ -371,9 +410,14 @@ pub(crate) fn fit(
                 wn.at(p0 + DVec3::Y * h) - w0,
                 wn.at(p0 + DVec3::Z * h) - w0,
             );
-            let Some(dir) = (-grad).try_normalize().or_else(|| normal(k)) else {
+            let (Some(n), Some(g)) = (normal(k), (-grad).try_normalize()) else {
                 continue;
             };
+            let along = n.dot(g);
+            if along.abs() < 0.2 {
+                continue;
+            }
+            let dir = if along > 0.0 { n } else { -n };
             let s = step_to_level(wn, p0, dir, f0, 2.0 * sigma[k]);
             if s != 0.0 {
                 pos[first + k] = p0 + dir * s;
@@ -388,6 +432,9 @@ pub(crate) fn fit(
             let snapshot: Vec<DVec3> = pos.to_vec();
             let faces: Vec<DVec3> = tris.iter().map(|t| face(&snapshot, t)).collect();
             for k in 0..m {
+                if frozen[k] {
+                    continue;
+                }
                 let Some(n) = around[k]
                     .iter()
                     .map(|&t| faces[t as usize])
@@ -401,6 +448,15 @@ pub(crate) fn fit(
                     / ring[k].len().max(1) as f64;
                 let d = mean - p;
                 pos[first + k] = p + 0.5 * (d - n * d.dot(n));
+            }
+        }
+        // A vertex carried farther than its reach from its start goes back to where it
+        // was this round and stays there.
+        for k in 0..m {
+            if (pos[first + k] - start[k]).length() > reach[k] {
+                pos[first + k] = old[k];
+                frozen[k] = true;
+                on_level[k] = false;
             }
         }
         // Undo the moves of vertices whose triangles would flip; a round that still
@@ -431,40 +487,49 @@ pub(crate) fn fit(
             pos[movable.clone()].copy_from_slice(&old);
             break;
         }
-        if (0..m).any(|k| (pos[first + k] - start[k]).length() > limit) {
-            pos[movable].copy_from_slice(&start);
-            return Fit::Rejected;
-        }
         if moved == 0 || converged {
             break;
         }
     }
-    // Every triangle keeps an area (rounds never flip one), and no vertex went farther
-    // than `limit` (the level is not near: the patch spans something else).
+    // Every triangle keeps an area (rounds never flip one).
     let flat = tris.iter().any(|t| {
         let n = face(pos, t);
         n == DVec3::ZERO || !n.is_finite()
     });
-    let far = (0..m).any(|k| (pos[first + k] - start[k]).length() > limit);
-    if flat || far {
+    // Most vertices must have found the level: otherwise the patch spans something
+    // else than the hole's level surface (or only parts of it moved).
+    let reached = on_level.iter().filter(|&&b| b).count();
+    if flat || (reached as f64) < MIN_ON_LEVEL * m as f64 {
         pos[movable].copy_from_slice(&start);
         return Fit::Rejected;
     }
-    Fit::Fitted(on_level.iter().filter(|&&b| b).count())
+    Fit::Fitted(reached)
 }
 
 /// The signed step along `dir` from `p0` (where `wn − ½ = f0 ≠ 0`) towards `wn = ½`: to
-/// the level when it lies within `reach` (regula falsi, Illinois), else `±reach`.
+/// the level when it lies within `reach` (regula falsi, Illinois), else `±reach` (or
+/// half of it) when that brings `w` closer to ½; 0 when neither does, or when the sign
+/// change within reach is the open surface itself.
 fn step_to_level(wn: &WindingNumber, p0: DVec3, dir: DVec3, f0: f64, reach: f64) -> f64 {
     if !(reach > 0.0 && reach.is_finite()) {
         return 0.0;
     }
     let f = |s: f64| wn.at(p0 + dir * s) - 0.5;
     // Inside (w > ½): the level is outward, along the outward normal.
-    let s1 = if f0 > 0.0 { reach } else { -reach };
-    let f1 = f(s1);
+    let mut s1 = if f0 > 0.0 { reach } else { -reach };
+    let mut f1 = f(s1);
     if (f1 > 0.0) == (f0 > 0.0) && f1 != 0.0 {
-        return s1;
+        // No level within reach: a full step, if it brings w closer to ½ (near the loop
+        // w turns around the boundary curve, and a step along the normal can lead
+        // around it, away from the level); else a half step on the same terms.
+        if f1.abs() < f0.abs() {
+            return s1;
+        }
+        s1 *= 0.5;
+        f1 = f(s1);
+        if (f1 > 0.0) == (f0 > 0.0) && f1 != 0.0 {
+            return if f1.abs() < f0.abs() { s1 } else { 0.0 };
+        }
     }
     let (mut a, mut fa, mut b, mut fb) = (0.0f64, f0, s1, f1);
     let tol = 1e-4 * reach;
@@ -494,9 +559,18 @@ fn step_to_level(wn: &WindingNumber, p0: DVec3, dir: DVec3, f0: f64, reach: f64)
             side = 1;
         }
     }
+    // A sign change that does not shrink is the surface itself (w jumps by 1 across
+    // it), not the level: no step.
+    if fa.abs().min(fb.abs()) > JUMP {
+        return 0.0;
+    }
     if fa.abs() < fb.abs() {
         a
     } else {
         b
     }
 }
+
+/// `|w − ½|` left at both ends of a converged bracket above which the bracket holds the
+/// open surface (a jump of w), not its ½ level.
+const JUMP: f64 = 0.05;
