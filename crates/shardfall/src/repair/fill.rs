@@ -59,6 +59,10 @@ pub(crate) struct Patch {
     pub coarse: Vec<[u32; 3]>,
     /// New vertices `coarse` uses (a fan's centre: 1; else 0).
     pub coarse_new: usize,
+    /// Area of the patch on its loop, and the loop's largest distance from its
+    /// best-fit plane (together a cheap bound on how far the level can be).
+    pub area: f64,
+    pub off_plane: f64,
 }
 
 /// Loops whose points all lie within this fraction of the loop's radius from their
@@ -113,6 +117,8 @@ pub(crate) fn fill(
         radius: 0.0,
         coarse: Vec::new(),
         coarse_new: 0,
+        area: 0.0,
+        off_plane: 0.0,
     };
     let normal = area_vector(&pts);
     // Surrounding orientation: area vectors of the triangles on the loop, compared with
@@ -156,6 +162,7 @@ pub(crate) fn fill(
     };
     let planar = off_plane <= PLANAR * radius;
     patch.radius = radius;
+    patch.off_plane = off_plane.min(radius);
     let project = || -> Vec<DVec2> {
         let (u, v) = plane_axes(normal);
         pts.iter()
@@ -226,6 +233,20 @@ pub(crate) fn fill(
     let (local, new) = if refined && curved && !patch.fallback {
         patch.coarse = local.iter().map(|t| t.map(id)).collect();
         patch.coarse_new = start.len();
+        let at = |i: u32| {
+            if (i as usize) < n {
+                pts[i as usize]
+            } else {
+                start[i as usize - n].0
+            }
+        };
+        patch.area = local
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(at);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum();
         // The level surface curves on the scale of the hole, not of the mesh's edges:
         // the patch needs no edge shorter than a twelfth of the loop's radius.
         let r = refine(&pts, &sigma, radius / RESOLUTION, local, start, &exists);

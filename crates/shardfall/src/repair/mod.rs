@@ -886,7 +886,19 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
     // Refined patches onto the ½ level of the open surface's winding number (the kept
     // input triangles, oriented as they will be written).
     let mut fitted_patch = vec![false; patches.len()];
-    if patches.iter().any(|p| p.fit) {
+    // Cheap bound first: a patch's volume against the level is at most about its area
+    // times its loop's distance from a plane (the zigzag the level bends to follow; a
+    // planar loop's level is the flat patch). Components whose patches add up to less
+    // than SKIP_FIT of their volume by this bound need no winding number at all.
+    let mut bound = vec![0.0f64; ncomp];
+    for p in patches.iter().filter(|p| p.fit) {
+        bound[renumber[p.component as usize] as usize] += p.area * p.off_plane;
+    }
+    let needs_fit = |p: &fill::Patch| {
+        let c = renumber[p.component as usize] as usize;
+        p.fit && bound[c] >= SKIP_FIT * volume[c].abs() / 6.0
+    };
+    if patches.iter().any(needs_fit) {
         let oriented = |t: usize| {
             let mut w = cand_w[t];
             if comp_flip[renumber[cand_comp[t] as usize] as usize] {
@@ -912,7 +924,7 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
             let jobs: Vec<FitJob> = patches
                 .iter()
                 .enumerate()
-                .filter(|(_, p)| p.fit)
+                .filter(|(_, p)| needs_fit(p))
                 .map(|(pi, p)| {
                     let tris_p: Vec<[u32; 3]> = patch_range[pi]
                         .clone()
