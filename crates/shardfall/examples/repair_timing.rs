@@ -15,6 +15,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|s| s.parse().ok())
         .unwrap_or(11);
     let mesh = io::load_merged(std::path::Path::new(&path))?;
+    let mut build = Vec::new();
+    for _ in 0..iters.max(1) {
+        let t = Instant::now();
+        let wn = shardfall::winding::WindingNumber::new(&mesh)?;
+        build.push(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(wn);
+    }
+    build.sort_by(f64::total_cmp);
+    println!(
+        "winding number of the input: median build {:.2} ms",
+        build[build.len() / 2]
+    );
     for fit in [false, true] {
         let options = RepairOptions::default().with_fit_holes(fit);
         let mut times = Vec::with_capacity(iters);

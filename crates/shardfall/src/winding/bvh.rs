@@ -91,12 +91,16 @@ impl Tree {
         };
         let mid = order.len() / 2;
         // A total order (coordinate, then index) so the split does not depend on how the
-        // selection algorithm breaks ties.
-        order.select_nth_unstable_by(mid, |&a, &b| {
-            centroids[a as usize][axis]
-                .total_cmp(&centroids[b as usize][axis])
-                .then(a.cmp(&b))
-        });
+        // selection algorithm breaks ties: the coordinate's bits mapped so that integer
+        // order is `f64::total_cmp` order, selected on a contiguous copy of the keys.
+        let mut keys: Vec<(u64, u32)> = order
+            .iter()
+            .map(|&i| (total_order_bits(centroids[i as usize][axis]), i))
+            .collect();
+        keys.select_nth_unstable(mid);
+        for (o, k) in order.iter_mut().zip(&keys) {
+            *o = k.1;
+        }
         let left = self.nodes.len();
         self.nodes.push(placeholder());
         self.nodes.push(placeholder());
@@ -280,9 +284,46 @@ fn placeholder() -> Node {
     }
 }
 
+/// `x`'s bits mapped so that unsigned integer order is [`f64::total_cmp`] order.
+fn total_order_bits(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 {
+        !b
+    } else {
+        b | (1 << 63)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn total_order_bits_follow_total_cmp() {
+        let values = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -1.5,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE,
+            2.0,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for a in values {
+            for b in values {
+                assert_eq!(
+                    total_order_bits(a).cmp(&total_order_bits(b)),
+                    a.total_cmp(&b),
+                    "{a} vs {b}"
+                );
+            }
+        }
+    }
     use crate::math::rng::Rng;
 
     /// One leaf's expansion against the exact sum: the error of order `k` falls like
