@@ -10,13 +10,6 @@ use crate::math::union_find::find;
 use crate::mesh::{plane_axes, Mesh, SurfaceId};
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
-#[derive(Clone, Copy)]
-enum Src {
-    Surf(u32),
-    /// Cap index, triangle index, used reversed (by the back cell).
-    Cap(u32, u32, bool),
-}
-
 impl Cut<'_> {
     /// Builds the caps, then the fragments and their bonds.
     pub(crate) fn finish(
@@ -104,112 +97,90 @@ impl Cut<'_> {
         let mut fragments = Vec::new();
         let mut dust = 0usize;
         scratch.prepare(self.pool.pos.len(), self.mesh.positions.len());
-        // Group buffers, kept by the scratch between calls (cleared before each use).
-        let mut tris = std::mem::take(&mut scratch.tris);
-        let mut piece_of = std::mem::take(&mut scratch.piece_of);
-        let mut members = std::mem::take(&mut scratch.members);
-        let mut piece_start = std::mem::take(&mut scratch.piece_start);
         let mut next_side = 0;
         for &((cell, comp), (r0, r1)) in &groups {
-            tris.clear();
-            for &si in &order[r0 as usize..r1 as usize] {
-                tris.push((Src::Surf(si), self.surf[si as usize].v));
-            }
             while next_side < sides.len() && sides[next_side].0 < (cell, comp) {
                 next_side += 1;
             }
+            let first_side = next_side;
             while next_side < sides.len() && sides[next_side].0 == (cell, comp) {
-                let (_, ci, rev) = sides[next_side];
-                for (ti, t) in caps[ci as usize].tris.iter().enumerate() {
-                    let v = if rev { [t[0], t[2], t[1]] } else { *t };
-                    tris.push((Src::Cap(ci, ti as u32, rev), v));
-                }
                 next_side += 1;
             }
-            // Pieces: triangles connected through shared vertices (union–find on pool ids).
-            // Stamps: one for the union–find, one for the roots, one per piece (the most a
-            // group takes is one per triangle plus two).
-            scratch.reserve_stamps(tris.len() as u32 + 2);
-            let g = scratch.next_stamp();
-            for (_, v) in &tris {
-                for &x in v {
-                    if scratch.stamp[x as usize] != g {
-                        scratch.stamp[x as usize] = g;
-                        scratch.parent[x as usize] = x;
+            let group_sides = &sides[first_side..next_side];
+            // The group's triangles, surface ones first (in `order`), then the cap sides
+            // in cap order, as one mesh whose vertices are numbered by first use; its
+            // connected pieces come with it.
+            let group = self.group_mesh(
+                &order[r0 as usize..r1 as usize],
+                group_sides,
+                &caps,
+                scratch,
+            );
+            let n_surf = (r1 - r0) as usize;
+            if group.pieces == 1 {
+                // One piece (the usual case): the group's mesh is the fragment's.
+                let uncut = group.indices.len() == n_surf;
+                let (mesh, bounds) = group.into_mesh(self.mesh);
+                let index = fragments.len() as u32;
+                match self.piece_mass(&mesh, bounds) {
+                    Some(mass) => {
+                        for &(_, ci, rev) in group_sides {
+                            let base = cap_base[ci as usize] as usize;
+                            let n = caps[ci as usize].tris.len();
+                            owner[usize::from(rev)][base..base + n].fill(index);
+                        }
+                        fragments.push(Fragment {
+                            cell,
+                            mesh,
+                            mass,
+                            bounds,
+                            uncut,
+                        });
                     }
+                    None => dust += 1,
                 }
-                let r0 = find(&mut scratch.parent, v[0]);
-                for &x in &v[1..] {
-                    let r = find(&mut scratch.parent, x);
-                    if r != r0 {
-                        let (lo, hi) = (r.min(r0), r.max(r0));
-                        scratch.parent[hi as usize] = lo;
-                    }
-                }
+                continue;
             }
-            // Pieces numbered by first triangle; `stamp` now marks roots seen (serial g + 1
-            // is unused by any other vertex until the next group).
-            let seen = scratch.next_stamp();
-            piece_of.clear();
+            if group.indices.is_empty() {
+                continue;
+            }
+            // Several pieces: numbered by first triangle, cavity walls joined to their
+            // hosts, then each piece's triangles (in group order) and vertices (numbered
+            // by first use among them) taken out of the group's mesh.
+            let nv = group.positions.len();
+            let mut root_piece = vec![u32::MAX; nv];
+            let mut piece_of = Vec::with_capacity(group.indices.len());
             let mut pieces = 0u32;
-            for (_, v) in &tris {
-                let r = find(&mut scratch.parent, v[0]) as usize;
-                if scratch.stamp[r] != seen {
-                    scratch.stamp[r] = seen;
-                    scratch.piece[r] = pieces;
+            for t in &group.indices {
+                let r = find(&mut scratch.uf, t[0]) as usize;
+                if root_piece[r] == u32::MAX {
+                    root_piece[r] = pieces;
                     pieces += 1;
                 }
-                piece_of.push(scratch.piece[r]);
+                piece_of.push(root_piece[r]);
             }
             if pieces > 1 {
-                pieces = merge_cavities(&tris, &mut piece_of, pieces, &self.pool.pos);
+                pieces = merge_cavities(&group.indices, &mut piece_of, pieces, &group.positions);
             }
-            // Triangles by piece (counting sort, stable; nothing to sort for one piece).
-            piece_start.clear();
-            members.clear();
-            if pieces == 1 {
-                piece_start.extend([0, tris.len() as u32]);
-                members.extend(0..tris.len() as u32);
-            } else {
-                piece_start.resize(pieces as usize + 1, 0);
-                for &p in &piece_of {
-                    piece_start[p as usize + 1] += 1;
-                }
-                for p in 0..pieces as usize {
-                    piece_start[p + 1] += piece_start[p];
-                }
-                members.resize(tris.len(), 0);
-                let mut fill = piece_start.clone();
-                for (i, &p) in piece_of.iter().enumerate() {
-                    members[fill[p as usize] as usize] = i as u32;
-                    fill[p as usize] += 1;
+            let split = group.split(&piece_of, pieces as usize, self.mesh);
+            // Cap triangles of the group, in group order: (side of `owner`, cap triangle).
+            let mut cap_refs = Vec::with_capacity(group.indices.len() - n_surf);
+            for &(_, ci, rev) in group_sides {
+                let base = cap_base[ci as usize];
+                for t in 0..caps[ci as usize].tris.len() as u32 {
+                    cap_refs.push((usize::from(rev), (base + t) as usize));
                 }
             }
-            for p in 0..pieces as usize {
-                let members = &members[piece_start[p] as usize..piece_start[p + 1] as usize];
+            for (p, (mesh, bounds)) in split.into_iter().enumerate() {
                 let index = fragments.len() as u32;
-                let (mesh, bounds) = self.piece_mesh(&tris, members, &caps, scratch);
-                let centre = (bounds.0 + bounds.1) * 0.5;
-                let mass = MassProperties::of_triangles(
-                    &mesh.positions,
-                    &mesh.indices,
-                    centre,
-                    self.options.density,
-                );
-                // A closed piece with no volume beyond rounding (both sides of a cut
-                // through self-overlapping input, coinciding) has no orientation, mass
-                // or use; it is dropped, and its caps bond nothing.
-                let size = (bounds.1 - bounds.0).length();
-                if mass.volume.abs() < 1e-9 * size * size * size
-                    && volume_is_rounding(&mesh.positions, &mesh.indices, centre, mass.volume)
-                {
+                let Some(mass) = self.piece_mass(&mesh, bounds) else {
                     dust += 1;
                     continue;
-                }
+                };
                 let mut uncut = true;
-                for &m in members {
-                    if let Src::Cap(c, t, rev) = tris[m as usize].0 {
-                        owner[usize::from(rev)][(cap_base[c as usize] + t) as usize] = index;
+                for (i, &(side, k)) in cap_refs.iter().enumerate() {
+                    if piece_of[n_surf + i] as usize == p {
+                        owner[side][k] = index;
                         uncut = false;
                     }
                 }
@@ -222,10 +193,6 @@ impl Cut<'_> {
                 });
             }
         }
-        scratch.tris = tris;
-        scratch.piece_of = piece_of;
-        scratch.members = members;
-        scratch.piece_start = piece_start;
         if std::env::var_os("SHARDFALL_PROFILE").is_some() {
             eprintln!(
                 "  caps {:.2} pieces {:.2}",
@@ -276,214 +243,341 @@ impl Cut<'_> {
         Ok((FragmentSet { fragments, bonds }, stats))
     }
 
-    /// The mesh of one piece and its bounds.
-    // Out of line (one call per piece / per fracture): no cost, and profiles see it.
+    /// Mass properties of a piece about its bounds centre, or `None` for a closed piece
+    /// with no volume beyond rounding (both sides of a cut through self-overlapping
+    /// input, coinciding): it has no orientation, mass or use, and is dropped.
+    fn piece_mass(&self, mesh: &Mesh, bounds: (DVec3, DVec3)) -> Option<MassProperties> {
+        let centre = (bounds.0 + bounds.1) * 0.5;
+        let mass = MassProperties::of_triangles(
+            &mesh.positions,
+            &mesh.indices,
+            centre,
+            self.options.density,
+        );
+        let size = (bounds.1 - bounds.0).length();
+        if mass.volume.abs() < 1e-9 * size * size * size
+            && volume_is_rounding(&mesh.positions, &mesh.indices, centre, mass.volume)
+        {
+            return None;
+        }
+        Some(mass)
+    }
+
+    /// The surface triangles `surf_ids` then the cap triangles of `sides` of one group as
+    /// one mesh: vertices numbered by first use, attributes attached, and the triangles'
+    /// connectivity through shared pool vertices (union–find over the output vertices in
+    /// `sc.uf`, a pool vertex's variants joined when they are made).
+    // Out of line (one call per group): no cost, and profiles see it.
     #[inline(never)]
-    fn piece_mesh(
+    fn group_mesh(
         &self,
-        tris: &[(Src, [u32; 3])],
-        members: &[u32],
+        surf_ids: &[u32],
+        sides: &[((u32, u32), u32, bool)],
         caps: &[super::caps::Cap],
         sc: &mut Scratch,
-    ) -> (Mesh, (DVec3, DVec3)) {
+    ) -> GroupMesh {
         let src = self.mesh;
-        let has_normals = src.normals.is_some();
-        let mut out = Mesh {
-            materials: src.materials.clone(),
-            ..Mesh::default()
+        let src_normals = src.normals.as_deref();
+        let src_uvs = src.uvs.as_deref();
+        let has_normals = src_normals.is_some();
+        let n = surf_ids.len()
+            + sides
+                .iter()
+                .map(|s| caps[s.1 as usize].tris.len())
+                .sum::<usize>();
+        let expect = n / 2 + 8;
+        let mut g = GroupMesh {
+            positions: Vec::with_capacity(expect),
+            normals: Vec::with_capacity(if has_normals { expect } else { 0 }),
+            uvs: Vec::with_capacity(expect),
+            indices: Vec::with_capacity(n),
+            surfaces: Vec::with_capacity(n),
+            has_normals,
+            lo: DVec3::INFINITY,
+            hi: DVec3::NEG_INFINITY,
+            pieces: 0,
         };
-        out.indices.reserve(members.len());
-        out.surfaces.reserve(members.len());
-        let expect = members.len() / 2 + 8;
-        out.positions.reserve(expect);
-        let mut normals: Vec<Vec3> = Vec::with_capacity(if has_normals { expect } else { 0 });
-        let mut uvs: Vec<Vec2> = Vec::with_capacity(expect);
-        // A pool vertex on a cap's rim has two attribute variants in one piece (the
+        sc.reserve_stamps(1);
+        let stamp = sc.next_stamp();
+        sc.uf.clear();
+        // A pool vertex on a cap's rim has two attribute variants in one group (the
         // surface's and the cap's), which the scratch holds; a third (a UV seam on a cut
         // edge, or a cell edge where two caps meet) goes through the map.
         let mut seams: FxMap<(u32, u64), u32> = FxMap::default();
-        let stamp = sc.next_stamp();
-        let uv_scale = self.options.uv_scale;
-        let src_normals = src.normals.as_deref();
-        let src_uvs = src.uvs.as_deref();
-        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        // Planar UV axes of the cap side last seen (a cap's triangles come together).
-        let mut cap_axes: Option<CapSide> = None;
-        for &m in members {
-            let (s, v) = tris[m as usize];
+        for &si in surf_ids {
+            let t = &self.surf[si as usize];
+            let v = t.v;
             let mut tri = [0u32; 3];
-            if let Src::Surf(i) = s {
-                let t = &self.surf[i as usize];
-                if t.attr == WHOLE {
-                    // A triangle copied whole: original corners only (the general path
-                    // below, without its per-corner dispatch).
-                    let orig = src.indices[t.source as usize];
-                    for k in 0..3 {
-                        let o = orig[k] as usize;
+            if t.attr == WHOLE {
+                // A triangle copied whole: original corners only.
+                let orig = src.indices[t.source as usize];
+                for k in 0..3 {
+                    let o = orig[k] as usize;
+                    tri[k] = if sc.orig_stamp[o] == stamp {
+                        sc.orig_idx[o]
+                    } else {
+                        let normal = src_normals.map(|n| n[o].normalize_or(Vec3::Y));
+                        let uv = src_uvs.map_or(Vec2::ZERO, |u| u[o]);
+                        let id =
+                            g.vertex(sc, stamp, v[k], self.pool.pos[v[k] as usize], normal, uv);
+                        sc.orig_stamp[o] = stamp;
+                        sc.orig_idx[o] = id;
+                        id
+                    };
+                }
+            } else {
+                let attrs = self.surf_attrs[t.attr as usize];
+                for k in 0..3 {
+                    let pool = v[k];
+                    let attr = attrs[k];
+                    if let Attr::Orig(o) = attr {
+                        // An original corner: its own output vertex, keyed by the input
+                        // vertex (which fixes the pool vertex too).
+                        let o = o as usize;
                         tri[k] = if sc.orig_stamp[o] == stamp {
                             sc.orig_idx[o]
                         } else {
-                            let pos = self.pool.pos[v[k] as usize];
-                            out.positions.push(pos);
-                            lo = lo.min(pos);
-                            hi = hi.max(pos);
-                            if let Some(n) = src_normals {
-                                normals.push(n[o].normalize_or(Vec3::Y));
-                            }
-                            uvs.push(src_uvs.map_or(Vec2::ZERO, |u| u[o]));
-                            let id = (out.positions.len() - 1) as u32;
+                            let normal = has_normals.then(|| interp_normal(src, attr));
+                            let uv = interp_uv(src, attr);
+                            let id =
+                                g.vertex(sc, stamp, pool, self.pool.pos[pool as usize], normal, uv);
                             sc.orig_stamp[o] = stamp;
                             sc.orig_idx[o] = id;
                             id
                         };
+                        continue;
                     }
-                    out.indices.push(tri);
-                    out.surfaces.push(src.surfaces[t.source as usize]);
-                    continue;
+                    let variant = match attr {
+                        Attr::Lerp(a, b, _) => {
+                            (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b))
+                        }
+                        _ => (2u64 << 62) | u64::from(t.source),
+                    };
+                    tri[k] = g.variant_vertex(
+                        sc,
+                        stamp,
+                        &mut seams,
+                        &self.pool.pos,
+                        pool,
+                        variant,
+                        |_| (interp_normal(src, attr), interp_uv(src, attr)),
+                    );
                 }
             }
-            for k in 0..3 {
-                let pool = v[k];
-                let (variant, attr) = match s {
-                    Src::Surf(i) => {
-                        let t = &self.surf[i as usize];
-                        let attr = match t.attr {
-                            WHOLE => Attr::Orig(src.indices[t.source as usize][k]),
-                            a => self.surf_attrs[a as usize][k],
-                        };
-                        if let Attr::Orig(o) = attr {
-                            // An original corner: its own output vertex, keyed by the input
-                            // vertex (which fixes the pool vertex too).
-                            let o = o as usize;
-                            tri[k] = if sc.orig_stamp[o] == stamp {
-                                sc.orig_idx[o]
-                            } else {
-                                let pos = self.pool.pos[pool as usize];
-                                out.positions.push(pos);
-                                lo = lo.min(pos);
-                                hi = hi.max(pos);
-                                if has_normals {
-                                    normals.push(interp_normal(src, attr));
-                                }
-                                uvs.push(interp_uv(src, attr));
-                                let id = (out.positions.len() - 1) as u32;
-                                sc.orig_stamp[o] = stamp;
-                                sc.orig_idx[o] = id;
-                                id
-                            };
-                            continue;
-                        }
-                        let variant = match attr {
-                            Attr::Lerp(a, b, _) => {
-                                (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b))
-                            }
-                            _ => (2u64 << 62) | u64::from(t.source),
-                        };
-                        (variant, Some(attr))
-                    }
-                    Src::Cap(c, _, rev) => {
-                        ((3u64 << 62) | (u64::from(c) << 1) | u64::from(rev), None)
-                    }
-                };
-                let p = pool as usize;
-                let existing = if sc.out_stamp[p] != stamp {
-                    None
-                } else if sc.out_variant[p] == variant {
-                    Some(sc.out_idx[p])
-                } else if sc.out_stamp2[p] != stamp {
-                    None
-                } else if sc.out_variant2[p] == variant {
-                    Some(sc.out_idx2[p])
-                } else {
-                    seams.get(&(pool, variant)).copied()
-                };
-                let id = match existing {
-                    Some(id) => id,
-                    None => {
-                        let pos = self.pool.pos[p];
-                        let (normal, uv) = match (s, attr) {
-                            (Src::Surf(_), Some(attr)) => {
-                                (interp_normal(src, attr), interp_uv(src, attr))
-                            }
-                            (Src::Cap(c, _, rev), _) => {
-                                let side = match cap_axes {
-                                    Some(side) if side.key == (c, rev) => side,
-                                    _ => {
-                                        let cap = &caps[c as usize];
-                                        let normal = if rev { -cap.normal } else { cap.normal };
-                                        let side = CapSide {
-                                            key: (c, rev),
-                                            normal,
-                                            axes: plane_axes(normal),
-                                        };
-                                        cap_axes = Some(side);
-                                        side
-                                    }
-                                };
-                                let (n, (u, w)) = (side.normal, side.axes);
-                                // `planar_uv(pos, n)` with the axes computed once per cap side.
-                                (
-                                    n.as_vec3(),
-                                    (DVec2::new(pos.dot(u), pos.dot(w)) / uv_scale).as_vec2(),
-                                )
-                            }
-                            _ => (Vec3::Y, Vec2::ZERO),
-                        };
-                        out.positions.push(pos);
-                        lo = lo.min(pos);
-                        hi = hi.max(pos);
-                        if has_normals {
-                            normals.push(normal);
-                        }
-                        uvs.push(uv);
-                        let id = (out.positions.len() - 1) as u32;
-                        if sc.out_stamp[p] != stamp {
-                            sc.out_stamp[p] = stamp;
-                            sc.out_variant[p] = variant;
-                            sc.out_idx[p] = id;
-                        } else if sc.out_stamp2[p] != stamp {
-                            sc.out_stamp2[p] = stamp;
-                            sc.out_variant2[p] = variant;
-                            sc.out_idx2[p] = id;
-                        } else {
-                            seams.insert((pool, variant), id);
-                        }
-                        id
-                    }
-                };
-                tri[k] = id;
+            g.indices.push(tri);
+            g.surfaces.push(src.surfaces[t.source as usize]);
+            g.join(&mut sc.uf, tri);
+        }
+        let uv_scale = self.options.uv_scale;
+        for &(_, c, rev) in sides {
+            let cap = &caps[c as usize];
+            let normal = if rev { -cap.normal } else { cap.normal };
+            let (u, w) = plane_axes(normal);
+            let variant = (3u64 << 62) | (u64::from(c) << 1) | u64::from(rev);
+            for t in &cap.tris {
+                let v = if rev { [t[0], t[2], t[1]] } else { *t };
+                let mut tri = [0u32; 3];
+                for k in 0..3 {
+                    // `planar_uv(pos, normal)` with the axes computed once per cap side.
+                    tri[k] = g.variant_vertex(
+                        sc,
+                        stamp,
+                        &mut seams,
+                        &self.pool.pos,
+                        v[k],
+                        variant,
+                        |pos| {
+                            (
+                                normal.as_vec3(),
+                                (DVec2::new(pos.dot(u), pos.dot(w)) / uv_scale).as_vec2(),
+                            )
+                        },
+                    );
+                }
+                g.indices.push(tri);
+                g.surfaces.push(SurfaceId::INTERIOR);
+                g.join(&mut sc.uf, tri);
             }
-            out.indices.push(tri);
-            out.surfaces.push(match s {
-                Src::Surf(i) => src.surfaces[self.surf[i as usize].source as usize],
-                Src::Cap(..) => SurfaceId::INTERIOR,
-            });
         }
-        if has_normals {
-            out.normals = Some(normals);
-        }
-        out.uvs = Some(uvs);
-        (out, (lo, hi))
+        g
     }
 }
 
-/// A cap seen from one side: `(cap, reversed)`, its outward normal and UV axes.
-#[derive(Clone, Copy)]
-struct CapSide {
-    key: (u32, bool),
-    normal: DVec3,
-    axes: (DVec3, DVec3),
+/// The mesh of one group under construction (see [`Cut::group_mesh`]).
+struct GroupMesh {
+    positions: Vec<DVec3>,
+    normals: Vec<Vec3>,
+    uvs: Vec<Vec2>,
+    indices: Vec<[u32; 3]>,
+    surfaces: Vec<SurfaceId>,
+    has_normals: bool,
+    /// Bounds of `positions`, in their order.
+    lo: DVec3,
+    hi: DVec3,
+    /// Connected pieces so far: vertices made (less those joined to an earlier variant of
+    /// their pool vertex) minus successful unions.
+    pieces: u32,
 }
 
-/// Reusable arrays indexed by pool vertex, valid where their stamp matches. Kept by the
-/// [`Fracturer`](super::Fracturer) between calls: stamps only grow, so nothing needs
-/// clearing.
+impl GroupMesh {
+    /// A new output vertex at pool vertex `pool`, joined to the pool vertex's first
+    /// variant in this group if it has one.
+    #[inline(always)]
+    fn vertex(
+        &mut self,
+        sc: &mut Scratch,
+        stamp: u32,
+        pool: u32,
+        pos: DVec3,
+        normal: Option<Vec3>,
+        uv: Vec2,
+    ) -> u32 {
+        let id = self.positions.len() as u32;
+        self.positions.push(pos);
+        self.lo = self.lo.min(pos);
+        self.hi = self.hi.max(pos);
+        if let Some(n) = normal {
+            self.normals.push(n);
+        }
+        self.uvs.push(uv);
+        let p = pool as usize;
+        if sc.link_stamp[p] == stamp {
+            let root = find(&mut sc.uf, sc.link_id[p]);
+            sc.uf.push(root);
+        } else {
+            sc.link_stamp[p] = stamp;
+            sc.link_id[p] = id;
+            sc.uf.push(id);
+            self.pieces += 1;
+        }
+        id
+    }
+
+    /// The output vertex of pool vertex `pool` with attribute variant `variant`, made
+    /// (attributes from `attrs` at its position) on first use.
+    #[inline(always)]
+    fn variant_vertex(
+        &mut self,
+        sc: &mut Scratch,
+        stamp: u32,
+        seams: &mut FxMap<(u32, u64), u32>,
+        pool_pos: &[DVec3],
+        pool: u32,
+        variant: u64,
+        attrs: impl FnOnce(DVec3) -> (Vec3, Vec2),
+    ) -> u32 {
+        let p = pool as usize;
+        let existing = if sc.out_stamp[p] != stamp {
+            None
+        } else if sc.out_variant[p] == variant {
+            Some(sc.out_idx[p])
+        } else if sc.out_stamp2[p] != stamp {
+            None
+        } else if sc.out_variant2[p] == variant {
+            Some(sc.out_idx2[p])
+        } else {
+            seams.get(&(pool, variant)).copied()
+        };
+        if let Some(id) = existing {
+            return id;
+        }
+        let pos = pool_pos[p];
+        let (normal, uv) = attrs(pos);
+        let has_normals = self.has_normals;
+        let id = self.vertex(sc, stamp, pool, pos, has_normals.then_some(normal), uv);
+        if sc.out_stamp[p] != stamp {
+            sc.out_stamp[p] = stamp;
+            sc.out_variant[p] = variant;
+            sc.out_idx[p] = id;
+        } else if sc.out_stamp2[p] != stamp {
+            sc.out_stamp2[p] = stamp;
+            sc.out_variant2[p] = variant;
+            sc.out_idx2[p] = id;
+        } else {
+            seams.insert((pool, variant), id);
+        }
+        id
+    }
+
+    /// Unites the triangle's three vertices.
+    #[inline(always)]
+    fn join(&mut self, uf: &mut [u32], tri: [u32; 3]) {
+        let mut r0 = find(uf, tri[0]);
+        for &x in &tri[1..] {
+            let r = find(uf, x);
+            if r != r0 {
+                let (lo, hi) = (r.min(r0), r.max(r0));
+                uf[hi as usize] = lo;
+                r0 = lo;
+                self.pieces -= 1;
+            }
+        }
+    }
+
+    /// The group as one fragment mesh, with its bounds.
+    fn into_mesh(self, src: &Mesh) -> (Mesh, (DVec3, DVec3)) {
+        let mesh = Mesh {
+            positions: self.positions,
+            normals: self.has_normals.then_some(self.normals),
+            uvs: Some(self.uvs),
+            indices: self.indices,
+            surfaces: self.surfaces,
+            materials: src.materials.clone(),
+        };
+        (mesh, (self.lo, self.hi))
+    }
+
+    /// The meshes (and bounds) of pieces `0..pieces`, triangle `i` going to piece
+    /// `piece_of[i]`: each piece keeps its triangles in group order and numbers its
+    /// vertices by first use among them, as if it had been built alone.
+    fn split(&self, piece_of: &[u32], pieces: usize, src: &Mesh) -> Vec<(Mesh, (DVec3, DVec3))> {
+        let mut out: Vec<(Mesh, (DVec3, DVec3))> = (0..pieces)
+            .map(|_| {
+                let mesh = Mesh {
+                    normals: self.has_normals.then(Vec::new),
+                    uvs: Some(Vec::new()),
+                    materials: src.materials.clone(),
+                    ..Mesh::default()
+                };
+                (mesh, (DVec3::INFINITY, DVec3::NEG_INFINITY))
+            })
+            .collect();
+        let mut remap = vec![u32::MAX; self.positions.len()];
+        for (i, t) in self.indices.iter().enumerate() {
+            let (mesh, (lo, hi)) = &mut out[piece_of[i] as usize];
+            let tri = t.map(|x| {
+                let x = x as usize;
+                if remap[x] == u32::MAX {
+                    remap[x] = mesh.positions.len() as u32;
+                    let pos = self.positions[x];
+                    mesh.positions.push(pos);
+                    *lo = lo.min(pos);
+                    *hi = hi.max(pos);
+                    if let Some(n) = &mut mesh.normals {
+                        n.push(self.normals[x]);
+                    }
+                    if let Some(u) = &mut mesh.uvs {
+                        u.push(self.uvs[x]);
+                    }
+                }
+                remap[x]
+            });
+            mesh.indices.push(tri);
+            mesh.surfaces.push(self.surfaces[i]);
+        }
+        out
+    }
+}
+
+/// Reusable arrays indexed by pool vertex (or input vertex), valid where their stamp
+/// matches (one stamp per group). Kept by the [`Fracturer`](super::Fracturer) between
+/// calls: stamps only grow, so nothing needs clearing.
 #[derive(Default)]
 pub(crate) struct Scratch {
-    parent: Vec<u32>,
-    stamp: Vec<u32>,
-    /// Piece of a union–find root.
-    piece: Vec<u32>,
+    /// First output vertex of a pool vertex in the group (its other variants are joined
+    /// to it in the union–find).
+    link_stamp: Vec<u32>,
+    link_id: Vec<u32>,
     out_idx: Vec<u32>,
     out_stamp: Vec<u32>,
     out_variant: Vec<u64>,
@@ -495,21 +589,17 @@ pub(crate) struct Scratch {
     orig_stamp: Vec<u32>,
     orig_idx: Vec<u32>,
     serial: u32,
-    /// The triangles of one group, their pieces, and the triangles by piece.
-    tris: Vec<(Src, [u32; 3])>,
-    piece_of: Vec<u32>,
-    members: Vec<u32>,
-    piece_start: Vec<u32>,
+    /// Union–find parents over the output vertices of one group.
+    uf: Vec<u32>,
 }
 
 impl Scratch {
     /// Room for `pool` pool vertices and `orig` input vertices.
     fn prepare(&mut self, pool: usize, orig: usize) {
-        if self.stamp.len() < pool {
+        if self.link_stamp.len() < pool {
             // New entries get stamp 0, which `next_stamp` never hands out.
-            self.parent.resize(pool, 0);
-            self.stamp.resize(pool, 0);
-            self.piece.resize(pool, 0);
+            self.link_stamp.resize(pool, 0);
+            self.link_id.resize(pool, 0);
             self.out_idx.resize(pool, 0);
             self.out_stamp.resize(pool, 0);
             self.out_variant.resize(pool, 0);
@@ -527,7 +617,7 @@ impl Scratch {
     /// every stamp when it would.
     fn reserve_stamps(&mut self, n: u32) {
         if self.serial.checked_add(n).is_none() {
-            self.stamp.fill(0);
+            self.link_stamp.fill(0);
             self.out_stamp.fill(0);
             self.out_stamp2.fill(0);
             self.orig_stamp.fill(0);
@@ -576,17 +666,12 @@ fn interp_uv(mesh: &Mesh, attr: Attr) -> Vec2 {
 /// without touching its faces) to the smallest piece of positive volume around it, so a
 /// fragment with a hollow is one fragment. Pieces are renumbered by first triangle; the
 /// new count is returned. Pieces that are all positive cost one volume pass.
-fn merge_cavities<S>(
-    tris: &[(S, [u32; 3])],
-    piece_of: &mut [u32],
-    pieces: u32,
-    pos: &[DVec3],
-) -> u32 {
+fn merge_cavities(tris: &[[u32; 3]], piece_of: &mut [u32], pieces: u32, pos: &[DVec3]) -> u32 {
     let n = pieces as usize;
     let mut origin: Vec<Option<DVec3>> = vec![None; n];
     let mut volume = vec![0.0f64; n];
     let mut first = vec![usize::MAX; n];
-    for (i, (_, v)) in tris.iter().enumerate() {
+    for (i, v) in tris.iter().enumerate() {
         let k = piece_of[i] as usize;
         let [a, b, c] = v.map(|x| pos[x as usize]);
         let o = *origin[k].get_or_insert(a);
@@ -600,7 +685,7 @@ fn merge_cavities<S>(
     }
     let winding = |k: usize, p: DVec3| -> f64 {
         let mut sum = 0.0;
-        for (i, (_, v)) in tris.iter().enumerate() {
+        for (i, v) in tris.iter().enumerate() {
             if piece_of[i] as usize == k {
                 let [a, b, c] = v.map(|x| pos[x as usize]);
                 sum += crate::winding::solid_angle(a, b, c, p);
@@ -610,7 +695,7 @@ fn merge_cavities<S>(
     };
     let mut target: Vec<u32> = (0..pieces).collect();
     for cav in (0..n).filter(|&k| volume[k] < 0.0) {
-        let [a, b, c] = tris[first[cav]].1.map(|x| pos[x as usize]);
+        let [a, b, c] = tris[first[cav]].map(|x| pos[x as usize]);
         let p = (a + b + c) / 3.0;
         let host = (0..n)
             .filter(|&k| volume[k] > -volume[cav])
