@@ -280,12 +280,15 @@ impl Cut<'_> {
         let src_normals = src.normals.as_deref();
         let src_uvs = src.uvs.as_deref();
         let has_normals = src_normals.is_some();
-        let n = surf_ids.len()
-            + sides
-                .iter()
-                .map(|s| caps[s.1 as usize].tris.len())
-                .sum::<usize>();
-        let expect = n / 2 + 8;
+        let n_cap = sides
+            .iter()
+            .map(|s| caps[s.1 as usize].tris.len())
+            .sum::<usize>();
+        let n = surf_ids.len() + n_cap;
+        // Vertices: a closed surface has about half as many as triangles, the clipped
+        // ones along the cut a few more (two thirds is enough for the groups measured);
+        // a cap's are all its own (its variant), a few more than its triangles.
+        let expect = surf_ids.len() * 2 / 3 + n_cap + 3 * sides.len() + 16;
         let mut g = GroupMesh {
             positions: Vec::with_capacity(expect),
             normals: Vec::with_capacity(if has_normals { expect } else { 0 }),

@@ -60,27 +60,40 @@ impl MassProperties {
         density: f64,
     ) -> Self {
         // Integrals of 1, x, y, z, x², y², z², xy, yz, zx over the solid (Tonon / Eberly).
+        // Positions relative to the origin once per vertex (the same values as per corner).
+        let local: Vec<DVec3> = positions.iter().map(|&p| p - origin).collect();
         let mut v = 0.0;
         let mut m1 = DVec3::ZERO;
-        let mut m2 = DVec3::ZERO;
-        let mut mx = DVec3::ZERO; // xy, yz, zx
+        // x², y², z², xy, yz, zx: per lane `a·a' + b·b' + c·c' + s·s'`, summed left to
+        // right (six independent lanes, so the compiler may pair them).
+        let mut m2 = [0.0f64; 6];
+        let products = |p: DVec3| {
+            [
+                p.x * p.x,
+                p.y * p.y,
+                p.z * p.z,
+                p.x * p.y,
+                p.y * p.z,
+                p.z * p.x,
+            ]
+        };
         for &[a, b, c] in indices {
-            let p0 = positions[a as usize] - origin;
-            let p1 = positions[b as usize] - origin;
-            let p2 = positions[c as usize] - origin;
+            let p0 = local[a as usize];
+            let p1 = local[b as usize];
+            let p2 = local[c as usize];
             let d = p0.dot(p1.cross(p2));
             v += d;
             let s = p0 + p1 + p2;
             m1 += d * s;
-            // Per axis `a² + b² + c² + s²` and per axis pair `aᵢaⱼ + bᵢbⱼ + cᵢcⱼ + sᵢsⱼ`,
-            // summed left to right (the fields by name: indexing a `DVec3` costs a branch).
-            let sq = p0 * p0 + p1 * p1 + p2 * p2 + s * s;
-            m2 += d * sq;
-            let yzx = |p: DVec3| DVec3::new(p.y, p.z, p.x);
-            let (q0, q1, q2, qs) = (yzx(p0), yzx(p1), yzx(p2), yzx(s));
-            let cross = p0 * q0 + p1 * q1 + p2 * q2 + s * qs;
-            mx += d * cross;
+            let (e0, e1, e2, es) = (products(p0), products(p1), products(p2), products(s));
+            for i in 0..6 {
+                m2[i] += d * (e0[i] + e1[i] + e2[i] + es[i]);
+            }
         }
+        let (m2, mx) = (
+            DVec3::new(m2[0], m2[1], m2[2]),
+            DVec3::new(m2[3], m2[4], m2[5]),
+        );
         let volume = v / 6.0;
         if volume.abs() < f64::MIN_POSITIVE {
             return MassProperties {
