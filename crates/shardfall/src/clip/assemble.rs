@@ -316,56 +316,20 @@ impl Cut<'_> {
                 let orig = src.indices[t.source as usize];
                 for k in 0..3 {
                     let o = orig[k] as usize;
-                    tri[k] = if sc.orig_stamp[o] == stamp {
-                        sc.orig_idx[o]
+                    let [seen, idx] = sc.orig[o];
+                    tri[k] = if seen == stamp {
+                        idx
                     } else {
                         let normal = src_normals.map(|n| n[o].normalize_or(Vec3::Y));
                         let uv = src_uvs.map_or(Vec2::ZERO, |u| u[o]);
                         let id =
                             g.vertex(sc, stamp, v[k], self.pool.pos[v[k] as usize], normal, uv);
-                        sc.orig_stamp[o] = stamp;
-                        sc.orig_idx[o] = id;
+                        sc.orig[o] = [stamp, id];
                         id
                     };
                 }
             } else {
-                let attrs = self.surf_attrs[t.attr as usize];
-                for k in 0..3 {
-                    let pool = v[k];
-                    let attr = attrs[k];
-                    if let Attr::Orig(o) = attr {
-                        // An original corner: its own output vertex, keyed by the input
-                        // vertex (which fixes the pool vertex too).
-                        let o = o as usize;
-                        tri[k] = if sc.orig_stamp[o] == stamp {
-                            sc.orig_idx[o]
-                        } else {
-                            let normal = has_normals.then(|| interp_normal(src, attr));
-                            let uv = interp_uv(src, attr);
-                            let id =
-                                g.vertex(sc, stamp, pool, self.pool.pos[pool as usize], normal, uv);
-                            sc.orig_stamp[o] = stamp;
-                            sc.orig_idx[o] = id;
-                            id
-                        };
-                        continue;
-                    }
-                    let variant = match attr {
-                        Attr::Lerp(a, b, _) => {
-                            (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b))
-                        }
-                        _ => (2u64 << 62) | u64::from(t.source),
-                    };
-                    tri[k] = g.variant_vertex(
-                        sc,
-                        stamp,
-                        &mut seams,
-                        &self.pool.pos,
-                        pool,
-                        variant,
-                        |_| (interp_normal(src, attr), interp_uv(src, attr)),
-                    );
-                }
+                tri = self.clipped_corners(&mut g, sc, stamp, &mut seams, t);
             }
             g.indices.push(tri);
             g.surfaces.push(src.surfaces[t.source as usize]);
@@ -403,6 +367,52 @@ impl Cut<'_> {
             }
         }
         g
+    }
+
+    /// The output vertices of a clipped piece's corners (see [`Cut::group_mesh`]).
+    // Out of line: keeps the loop over whole triangles small.
+    #[inline(never)]
+    fn clipped_corners(
+        &self,
+        g: &mut GroupMesh,
+        sc: &mut Scratch,
+        stamp: u32,
+        seams: &mut FxMap<(u32, u64), u32>,
+        t: &super::cut::SurfTri,
+    ) -> [u32; 3] {
+        let src = self.mesh;
+        let attrs = self.surf_attrs[t.attr as usize];
+        let mut tri = [0u32; 3];
+        for k in 0..3 {
+            let pool = t.v[k];
+            let attr = attrs[k];
+            if let Attr::Orig(o) = attr {
+                // An original corner: its own output vertex, keyed by the input vertex
+                // (which fixes the pool vertex too).
+                let o = o as usize;
+                let [seen, idx] = sc.orig[o];
+                tri[k] = if seen == stamp {
+                    idx
+                } else {
+                    let normal = g.has_normals.then(|| interp_normal(src, attr));
+                    let uv = interp_uv(src, attr);
+                    let id = g.vertex(sc, stamp, pool, self.pool.pos[pool as usize], normal, uv);
+                    sc.orig[o] = [stamp, id];
+                    id
+                };
+                continue;
+            }
+            let variant = match attr {
+                Attr::Lerp(a, b, _) => {
+                    (1u64 << 62) | (u64::from(a.min(b)) << 31) | u64::from(a.max(b))
+                }
+                _ => (2u64 << 62) | u64::from(t.source),
+            };
+            tri[k] = g.variant_vertex(sc, stamp, seams, &self.pool.pos, pool, variant, |_| {
+                (interp_normal(src, attr), interp_uv(src, attr))
+            });
+        }
+        tri
     }
 }
 
@@ -444,12 +454,12 @@ impl GroupMesh {
         }
         self.uvs.push(uv);
         let p = pool as usize;
-        if sc.link_stamp[p] == stamp {
-            let root = find(&mut sc.uf, sc.link_id[p]);
+        let [seen, first] = sc.link[p];
+        if seen == stamp {
+            let root = find(&mut sc.uf, first);
             sc.uf.push(root);
         } else {
-            sc.link_stamp[p] = stamp;
-            sc.link_id[p] = id;
+            sc.link[p] = [stamp, id];
             sc.uf.push(id);
             self.pieces += 1;
         }
@@ -470,14 +480,15 @@ impl GroupMesh {
         attrs: impl FnOnce(DVec3) -> (Vec3, Vec2),
     ) -> u32 {
         let p = pool as usize;
-        let existing = if sc.out_stamp[p] != stamp {
+        let [s0, s1] = sc.slots[p];
+        let existing = if s0.stamp != stamp {
             None
-        } else if sc.out_variant[p] == variant {
-            Some(sc.out_idx[p])
-        } else if sc.out_stamp2[p] != stamp {
+        } else if s0.variant == variant {
+            Some(s0.idx)
+        } else if s1.stamp != stamp {
             None
-        } else if sc.out_variant2[p] == variant {
-            Some(sc.out_idx2[p])
+        } else if s1.variant == variant {
+            Some(s1.idx)
         } else {
             seams.get(&(pool, variant)).copied()
         };
@@ -488,14 +499,15 @@ impl GroupMesh {
         let (normal, uv) = attrs(pos);
         let has_normals = self.has_normals;
         let id = self.vertex(sc, stamp, pool, pos, has_normals.then_some(normal), uv);
-        if sc.out_stamp[p] != stamp {
-            sc.out_stamp[p] = stamp;
-            sc.out_variant[p] = variant;
-            sc.out_idx[p] = id;
-        } else if sc.out_stamp2[p] != stamp {
-            sc.out_stamp2[p] = stamp;
-            sc.out_variant2[p] = variant;
-            sc.out_idx2[p] = id;
+        let slot = Slot {
+            stamp,
+            idx: id,
+            variant,
+        };
+        if s0.stamp != stamp {
+            sc.slots[p][0] = slot;
+        } else if s1.stamp != stamp {
+            sc.slots[p][1] = slot;
         } else {
             seams.insert((pool, variant), id);
         }
@@ -505,6 +517,11 @@ impl GroupMesh {
     /// Unites the triangle's three vertices.
     #[inline(always)]
     fn join(&mut self, uf: &mut [u32], tri: [u32; 3]) {
+        // Usually all three already hang from one root: nothing to unite.
+        let [a, b, c] = tri.map(|x| uf[x as usize]);
+        if a == b && b == c && uf[a as usize] == a {
+            return;
+        }
         let mut r0 = find(uf, tri[0]);
         for &x in &tri[1..] {
             let r = find(uf, x);
@@ -572,25 +589,28 @@ impl GroupMesh {
     }
 }
 
+/// An output vertex of a pool vertex with one attribute variant, valid in the group of
+/// its stamp.
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    stamp: u32,
+    idx: u32,
+    variant: u64,
+}
+
 /// Reusable arrays indexed by pool vertex (or input vertex), valid where their stamp
 /// matches (one stamp per group). Kept by the [`Fracturer`](super::Fracturer) between
 /// calls: stamps only grow, so nothing needs clearing.
 #[derive(Default)]
 pub(crate) struct Scratch {
-    /// First output vertex of a pool vertex in the group (its other variants are joined
-    /// to it in the union–find).
-    link_stamp: Vec<u32>,
-    link_id: Vec<u32>,
-    out_idx: Vec<u32>,
-    out_stamp: Vec<u32>,
-    out_variant: Vec<u64>,
-    /// A second variant of the same pool vertex.
-    out_idx2: Vec<u32>,
-    out_stamp2: Vec<u32>,
-    out_variant2: Vec<u64>,
-    /// Output vertex of an input mesh vertex used with its own attributes.
-    orig_stamp: Vec<u32>,
-    orig_idx: Vec<u32>,
+    /// `[stamp, id]`: the first output vertex of a pool vertex in the group (its other
+    /// variants are joined to it in the union–find).
+    link: Vec<[u32; 2]>,
+    /// Output vertices of a pool vertex's first two variants (a third goes to a map).
+    slots: Vec<[Slot; 2]>,
+    /// `[stamp, id]`: the output vertex of an input mesh vertex used with its own
+    /// attributes.
+    orig: Vec<[u32; 2]>,
     serial: u32,
     /// Union–find parents over the output vertices of one group.
     uf: Vec<u32>,
@@ -599,20 +619,13 @@ pub(crate) struct Scratch {
 impl Scratch {
     /// Room for `pool` pool vertices and `orig` input vertices.
     fn prepare(&mut self, pool: usize, orig: usize) {
-        if self.link_stamp.len() < pool {
-            // New entries get stamp 0, which `next_stamp` never hands out.
-            self.link_stamp.resize(pool, 0);
-            self.link_id.resize(pool, 0);
-            self.out_idx.resize(pool, 0);
-            self.out_stamp.resize(pool, 0);
-            self.out_variant.resize(pool, 0);
-            self.out_idx2.resize(pool, 0);
-            self.out_stamp2.resize(pool, 0);
-            self.out_variant2.resize(pool, 0);
+        // New entries get stamp 0, which `next_stamp` never hands out.
+        if self.link.len() < pool {
+            self.link.resize(pool, [0, 0]);
+            self.slots.resize(pool, [Slot::default(); 2]);
         }
-        if self.orig_stamp.len() < orig {
-            self.orig_stamp.resize(orig, 0);
-            self.orig_idx.resize(orig, 0);
+        if self.orig.len() < orig {
+            self.orig.resize(orig, [0, 0]);
         }
     }
 
@@ -620,10 +633,9 @@ impl Scratch {
     /// every stamp when it would.
     fn reserve_stamps(&mut self, n: u32) {
         if self.serial.checked_add(n).is_none() {
-            self.link_stamp.fill(0);
-            self.out_stamp.fill(0);
-            self.out_stamp2.fill(0);
-            self.orig_stamp.fill(0);
+            self.link.fill([0, 0]);
+            self.slots.fill([Slot::default(); 2]);
+            self.orig.fill([0, 0]);
             self.serial = 0;
         }
     }
