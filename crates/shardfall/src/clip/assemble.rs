@@ -289,7 +289,11 @@ impl Cut<'_> {
         // ones along the cut a few more (two thirds is enough for the groups measured);
         // a cap's are all its own (its variant), a few more than its triangles.
         let expect = surf_ids.len() * 2 / 3 + n_cap + 3 * sides.len() + 16;
+        sc.reserve_stamps(1);
+        let stamp = sc.next_stamp();
         let mut g = GroupMesh {
+            stamp,
+            seams: FxMap::default(),
             positions: Vec::with_capacity(expect),
             normals: Vec::with_capacity(if has_normals { expect } else { 0 }),
             uvs: Vec::with_capacity(expect),
@@ -300,13 +304,7 @@ impl Cut<'_> {
             hi: DVec3::NEG_INFINITY,
             pieces: 0,
         };
-        sc.reserve_stamps(1);
-        let stamp = sc.next_stamp();
         sc.uf.clear();
-        // A pool vertex on a cap's rim has two attribute variants in one group (the
-        // surface's and the cap's), which the scratch holds; a third (a UV seam on a cut
-        // edge, or a cell edge where two caps meet) goes through the map.
-        let mut seams: FxMap<(u32, u64), u32> = FxMap::default();
         for &si in surf_ids {
             let t = &self.surf[si as usize];
             let v = t.v;
@@ -322,14 +320,13 @@ impl Cut<'_> {
                     } else {
                         let normal = src_normals.map(|n| n[o].normalize_or(Vec3::Y));
                         let uv = src_uvs.map_or(Vec2::ZERO, |u| u[o]);
-                        let id =
-                            g.vertex(sc, stamp, v[k], self.pool.pos[v[k] as usize], normal, uv);
+                        let id = g.vertex(sc, v[k], self.pool.pos[v[k] as usize], normal, uv);
                         sc.orig[o] = [stamp, id];
                         id
                     };
                 }
             } else {
-                tri = self.clipped_corners(&mut g, sc, stamp, &mut seams, t);
+                tri = self.clipped_corners(&mut g, sc, t);
             }
             g.indices.push(tri);
             g.surfaces.push(src.surfaces[t.source as usize]);
@@ -346,20 +343,12 @@ impl Cut<'_> {
                 let mut tri = [0u32; 3];
                 for k in 0..3 {
                     // `planar_uv(pos, normal)` with the axes computed once per cap side.
-                    tri[k] = g.variant_vertex(
-                        sc,
-                        stamp,
-                        &mut seams,
-                        &self.pool.pos,
-                        v[k],
-                        variant,
-                        |pos| {
-                            (
-                                normal.as_vec3(),
-                                (DVec2::new(pos.dot(u), pos.dot(w)) / uv_scale).as_vec2(),
-                            )
-                        },
-                    );
+                    tri[k] = g.variant_vertex(sc, &self.pool.pos, v[k], variant, |pos| {
+                        (
+                            normal.as_vec3(),
+                            (DVec2::new(pos.dot(u), pos.dot(w)) / uv_scale).as_vec2(),
+                        )
+                    });
                 }
                 g.indices.push(tri);
                 g.surfaces.push(SurfaceId::INTERIOR);
@@ -376,11 +365,10 @@ impl Cut<'_> {
         &self,
         g: &mut GroupMesh,
         sc: &mut Scratch,
-        stamp: u32,
-        seams: &mut FxMap<(u32, u64), u32>,
         t: &super::cut::SurfTri,
     ) -> [u32; 3] {
         let src = self.mesh;
+        let stamp = g.stamp;
         let attrs = self.surf_attrs[t.attr as usize];
         let mut tri = [0u32; 3];
         for k in 0..3 {
@@ -396,7 +384,7 @@ impl Cut<'_> {
                 } else {
                     let normal = g.has_normals.then(|| interp_normal(src, attr));
                     let uv = interp_uv(src, attr);
-                    let id = g.vertex(sc, stamp, pool, self.pool.pos[pool as usize], normal, uv);
+                    let id = g.vertex(sc, pool, self.pool.pos[pool as usize], normal, uv);
                     sc.orig[o] = [stamp, id];
                     id
                 };
@@ -408,7 +396,7 @@ impl Cut<'_> {
                 }
                 _ => (2u64 << 62) | u64::from(t.source),
             };
-            tri[k] = g.variant_vertex(sc, stamp, seams, &self.pool.pos, pool, variant, |_| {
+            tri[k] = g.variant_vertex(sc, &self.pool.pos, pool, variant, |_| {
                 (interp_normal(src, attr), interp_uv(src, attr))
             });
         }
@@ -418,6 +406,12 @@ impl Cut<'_> {
 
 /// The mesh of one group under construction (see [`Cut::group_mesh`]).
 struct GroupMesh {
+    /// The group's stamp in the [`Scratch`].
+    stamp: u32,
+    /// A pool vertex on a cap's rim has two attribute variants in one group (the
+    /// surface's and the cap's), which the scratch's slots hold; a third (a UV seam on a
+    /// cut edge, or a cell edge where two caps meet) goes through this map.
+    seams: FxMap<(u32, u64), u32>,
     positions: Vec<DVec3>,
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
@@ -439,7 +433,6 @@ impl GroupMesh {
     fn vertex(
         &mut self,
         sc: &mut Scratch,
-        stamp: u32,
         pool: u32,
         pos: DVec3,
         normal: Option<Vec3>,
@@ -454,6 +447,7 @@ impl GroupMesh {
         }
         self.uvs.push(uv);
         let p = pool as usize;
+        let stamp = self.stamp;
         let [seen, first] = sc.link[p];
         if seen == stamp {
             let root = find(&mut sc.uf, first);
@@ -472,13 +466,12 @@ impl GroupMesh {
     fn variant_vertex(
         &mut self,
         sc: &mut Scratch,
-        stamp: u32,
-        seams: &mut FxMap<(u32, u64), u32>,
         pool_pos: &[DVec3],
         pool: u32,
         variant: u64,
         attrs: impl FnOnce(DVec3) -> (Vec3, Vec2),
     ) -> u32 {
+        let stamp = self.stamp;
         let p = pool as usize;
         let [s0, s1] = sc.slots[p];
         let existing = if s0.stamp != stamp {
@@ -490,7 +483,7 @@ impl GroupMesh {
         } else if s1.variant == variant {
             Some(s1.idx)
         } else {
-            seams.get(&(pool, variant)).copied()
+            self.seams.get(&(pool, variant)).copied()
         };
         if let Some(id) = existing {
             return id;
@@ -498,7 +491,7 @@ impl GroupMesh {
         let pos = pool_pos[p];
         let (normal, uv) = attrs(pos);
         let has_normals = self.has_normals;
-        let id = self.vertex(sc, stamp, pool, pos, has_normals.then_some(normal), uv);
+        let id = self.vertex(sc, pool, pos, has_normals.then_some(normal), uv);
         let slot = Slot {
             stamp,
             idx: id,
@@ -509,7 +502,7 @@ impl GroupMesh {
         } else if s1.stamp != stamp {
             sc.slots[p][1] = slot;
         } else {
-            seams.insert((pool, variant), id);
+            self.seams.insert((pool, variant), id);
         }
         id
     }
