@@ -325,40 +325,52 @@ enum CapOutcome {
 /// Splits a balanced set of directed edges into closed loops. `None` when some vertex has
 /// more edges out than in (the boundary is not a cycle).
 ///
-/// Each step takes the lowest-numbered unused edge out of the current vertex; edges are
-/// found through a list sorted by origin (stable, so ties keep edge order).
+/// Each step takes the lowest-numbered unused edge out of the current vertex. Edges are
+/// found through a list sorted by `(origin, number)`; since loops start at the lowest
+/// unused edge and every step takes the lowest unused edge of its origin, each origin's
+/// edges are used in that order, so a cursor per origin finds the next one.
 fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
+    let n = edges.len();
+    let mut by_from: Vec<u64> = edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (u64::from(e.0) << 32) | i as u64)
+        .collect();
+    by_from.sort_unstable();
+    let origin = |k: u64| (k >> 32) as u32;
     // Balanced: the origins and the ends are the same multiset.
-    let mut from: Vec<u32> = edges.iter().map(|e| e.0).collect();
     let mut to: Vec<u32> = edges.iter().map(|e| e.1).collect();
-    from.sort_unstable();
     to.sort_unstable();
-    if from != to {
+    if by_from.iter().map(|&k| origin(k)).ne(to.iter().copied()) {
         return None;
     }
-    let mut by_from: Vec<u32> = (0..edges.len() as u32).collect();
-    by_from.sort_by_key(|&i| edges[i as usize].0);
-    let mut used = vec![false; edges.len()];
+    // `cursor[r]`, for `r` the first position of an origin's run: its first unused edge.
+    let mut cursor: Vec<u32> = (0..n as u32).collect();
+    let run_of = |v: u32| by_from.partition_point(|&k| origin(k) < v);
+    let mut used = vec![false; n];
     let mut loops = Vec::new();
-    for start in 0..edges.len() {
+    for start in 0..n {
         if used[start] {
             continue;
         }
+        // The lowest unused edge: first unused of its origin's run.
+        cursor[run_of(edges[start].0)] += 1;
         let mut lp = Vec::new();
         let mut e = start;
         loop {
             used[e] = true;
             lp.push(edges[e].0);
             let next = edges[e].1;
-            let first = by_from.partition_point(|&i| edges[i as usize].0 < next);
-            let cand = by_from[first..]
-                .iter()
-                .take_while(|&&i| edges[i as usize].0 == next)
-                .map(|&i| i as usize)
-                .find(|&i| !used[i]);
-            match cand {
-                Some(i) => e = i,
-                None => break,
+            let r = run_of(next);
+            let Some(&c) = cursor.get(r) else {
+                break;
+            };
+            match by_from.get(c as usize) {
+                Some(&k) if origin(k) == next => {
+                    cursor[r] = c + 1;
+                    e = (k & 0xffff_ffff) as usize;
+                }
+                _ => break,
             }
         }
         if lp.len() >= 3 {
