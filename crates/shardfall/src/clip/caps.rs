@@ -271,7 +271,8 @@ impl Cut<'_> {
             normal = -normal;
         }
         let (ax, ay) = plane_axes(normal);
-        let mut verts: Vec<u32> = Vec::new();
+        let n_edges = ctx.directed.len();
+        let mut verts: Vec<u32> = Vec::with_capacity(n_edges);
         let local = &mut ctx.local;
         local.clear();
         let mut idx_loops = Vec::with_capacity(loops.len());
@@ -298,7 +299,8 @@ impl Cut<'_> {
                 DVec2::new(d.dot(ax), d.dot(ay))
             })
             .collect();
-        let mut tris = Vec::new();
+        // A polygon of n corners has n − 2 triangles, each hole bridged two more.
+        let mut tris = Vec::with_capacity(n_edges + 2 * idx_loops.len());
         let fell_back = triangulate(&pts, &idx_loops, &mut tris);
         let tris = tris
             .into_iter()
@@ -355,7 +357,8 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
         }
         // The lowest unused edge: first unused of its origin's run.
         cursor[run_of(edges[start].0)] += 1;
-        let mut lp = Vec::new();
+        // At most every edge not yet used (a capacity hint: no regrowth).
+        let mut lp = Vec::with_capacity(n - start);
         let mut e = start;
         loop {
             used[e] = true;
