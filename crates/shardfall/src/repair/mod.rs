@@ -521,6 +521,164 @@ pub fn repair_object(
     Ok(r)
 }
 
+/// What [`fit_patches`] reads of a repair pass.
+struct FitInput<'a> {
+    patches: &'a [fill::Patch],
+    /// Each patch's range in the candidate triangles.
+    patch_range: &'a [std::ops::Range<usize>],
+    alive: &'a [bool],
+    cand_w: &'a [[u32; 3]],
+    cand_comp: &'a [u32],
+    comp_flip: &'a [bool],
+    renumber: &'a [u32],
+    /// Six times each component's signed volume, and its size.
+    volume: &'a [f64],
+    size: &'a [f64],
+    /// Welded positions, the new vertices after `base_w`.
+    wpos: &'a [DVec3],
+    base_w: u32,
+    first_new: &'a [u32],
+    /// Candidates before the patches: the kept input triangles.
+    kept_triangles: usize,
+}
+
+/// Moves refined patches onto the ½ level of the winding number of the kept input
+/// triangles (oriented as they will be written), updating the new vertices' positions in
+/// `added`; returns which patches were fitted (see the module docs and `refine.rs`).
+fn fit_patches(
+    input: FitInput<'_>,
+    report: &mut RepairReport,
+    added: &mut [(DVec3, Option<Vec3>, Option<Vec2>)],
+) -> Vec<bool> {
+    let FitInput {
+        patches,
+        patch_range,
+        alive,
+        cand_w,
+        cand_comp,
+        comp_flip,
+        renumber,
+        volume,
+        size,
+        wpos,
+        base_w,
+        first_new,
+        kept_triangles,
+    } = input;
+    let ncomp = volume.len();
+    // Refined patches onto the ½ level of the open surface's winding number (the kept
+    // input triangles, oriented as they will be written).
+    let mut fitted_patch = vec![false; patches.len()];
+    // Cheap bound first: a patch's volume against the level is at most about its area
+    // times its loop's distance from a plane (the zigzag the level bends to follow; a
+    // planar loop's level is the flat patch). Components whose patches add up to less
+    // than SKIP_FIT of their volume by this bound need no winding number at all.
+    let mut bound = vec![0.0f64; ncomp];
+    for p in patches.iter().filter(|p| p.fit) {
+        bound[renumber[p.component as usize] as usize] += p.area * p.off_plane;
+    }
+    let needs_fit = |p: &fill::Patch| {
+        let c = renumber[p.component as usize] as usize;
+        p.fit && bound[c] >= SKIP_FIT * volume[c].abs() / 6.0
+    };
+    if patches.iter().any(needs_fit) {
+        let oriented = |t: usize| {
+            let mut w = cand_w[t];
+            if comp_flip[renumber[cand_comp[t] as usize] as usize] {
+                w.swap(1, 2);
+            }
+            w
+        };
+        let open = Mesh {
+            positions: wpos[..base_w as usize].to_vec(),
+            indices: (0..kept_triangles)
+                .filter(|&t| alive[t])
+                .map(oriented)
+                .collect(),
+            ..Default::default()
+        };
+        let open = Mesh {
+            surfaces: vec![SurfaceId::exterior(0); open.indices.len()],
+            ..open
+        };
+        if let Ok(wn) = crate::winding::WindingNumber::new(&open) {
+            let mut fitted: Vec<DVec3> = wpos.to_vec();
+            // Each refined patch: its oriented triangles, new vertices and spacing.
+            let jobs: Vec<FitJob> = patches
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| needs_fit(p))
+                .map(|(pi, p)| {
+                    let tris_p: Vec<[u32; 3]> = patch_range[pi]
+                        .clone()
+                        .filter(|&t| alive[t])
+                        .map(oriented)
+                        .collect();
+                    let first = base_w as usize + first_new[pi] as usize;
+                    let sigma = p.extra.iter().map(|v| v.sigma).collect();
+                    (pi, tris_p, first..first + p.extra.len(), sigma)
+                })
+                .collect();
+            // First-order volume against the level of each; per component, the patches
+            // whose estimates add up to less than 3·10⁻⁴ of its volume (smallest first)
+            // are left as they are.
+            let mut est: Vec<(usize, Option<f64>)> = jobs
+                .iter()
+                .enumerate()
+                .map(|(j, (pi, tris_p, range, sigma))| {
+                    let p = &patches[*pi];
+                    let e = refine::estimate(&wn, &fitted, tris_p, range.clone(), sigma, p.radius);
+                    (j, e)
+                })
+                .collect();
+            est.sort_by(|a, b| {
+                let key = |e: &Option<f64>| e.map_or(f64::INFINITY, f64::abs);
+                key(&a.1).total_cmp(&key(&b.1)).then(a.0.cmp(&b.0))
+            });
+            let mut skipped = vec![0.0f64; ncomp];
+            for (j, e) in est {
+                let (pi, tris_p, range, sigma) = &jobs[j];
+                let p = &patches[*pi];
+                let c = renumber[p.component as usize] as usize;
+                let Some(e) = e else {
+                    report.fits_rejected += 1;
+                    continue;
+                };
+                // Components without volume (cards, pillows) keep their patches.
+                if volume[c].abs() / 6.0 <= 1e-6 * size[c].powi(3) {
+                    continue;
+                }
+                if skipped[c] + e.abs() < SKIP_FIT * volume[c].abs() / 6.0 {
+                    skipped[c] += e.abs();
+                    continue;
+                }
+                let before = six_volume(&fitted, tris_p);
+                let saved: Vec<DVec3> = fitted[range.clone()].to_vec();
+                match refine::fit(&wn, &mut fitted, tris_p, range.clone(), sigma, p.radius) {
+                    refine::Fit::Fitted(k) => {
+                        // The component keeps its sign and most of its volume (a fit
+                        // that changes it by half spans something else).
+                        let change = six_volume(&fitted, tris_p) - before;
+                        if change.abs() <= 0.5 * volume[c].abs() {
+                            fitted_patch[*pi] = true;
+                            report.fill_vertices_fitted += k;
+                        } else {
+                            fitted[range.clone()].copy_from_slice(&saved);
+                            report.fits_rejected += 1;
+                        }
+                    }
+                    refine::Fit::Rejected => report.fits_rejected += 1,
+                    refine::Fit::Close => {}
+                }
+            }
+            for (k, a) in added.iter_mut().enumerate() {
+                a.0 = fitted[base_w as usize + k];
+            }
+        }
+    }
+    fitted_patch
+}
+
 /// A refined patch to fit: its index, oriented triangles (welded ids, new vertices
 /// included), the range of its new vertices and their spacing.
 type FitJob = (usize, Vec<[u32; 3]>, std::ops::Range<usize>, Vec<f64>);
@@ -883,116 +1041,27 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
     }
     report.components_flipped = comp_flip.iter().filter(|f| **f).count();
 
-    // Refined patches onto the ½ level of the open surface's winding number (the kept
-    // input triangles, oriented as they will be written).
-    let mut fitted_patch = vec![false; patches.len()];
-    // Cheap bound first: a patch's volume against the level is at most about its area
-    // times its loop's distance from a plane (the zigzag the level bends to follow; a
-    // planar loop's level is the flat patch). Components whose patches add up to less
-    // than SKIP_FIT of their volume by this bound need no winding number at all.
-    let mut bound = vec![0.0f64; ncomp];
-    for p in patches.iter().filter(|p| p.fit) {
-        bound[renumber[p.component as usize] as usize] += p.area * p.off_plane;
-    }
-    let needs_fit = |p: &fill::Patch| {
-        let c = renumber[p.component as usize] as usize;
-        p.fit && bound[c] >= SKIP_FIT * volume[c].abs() / 6.0
-    };
-    if patches.iter().any(needs_fit) {
-        let oriented = |t: usize| {
-            let mut w = cand_w[t];
-            if comp_flip[renumber[cand_comp[t] as usize] as usize] {
-                w.swap(1, 2);
-            }
-            w
-        };
-        let open = Mesh {
-            positions: wpos[..base_w as usize].to_vec(),
-            indices: (0..tris.len())
-                .filter(|&t| alive[t])
-                .map(oriented)
-                .collect(),
-            ..Default::default()
-        };
-        let open = Mesh {
-            surfaces: vec![SurfaceId::exterior(0); open.indices.len()],
-            ..open
-        };
-        if let Ok(wn) = crate::winding::WindingNumber::new(&open) {
-            let mut fitted: Vec<DVec3> = wpos.to_vec();
-            // Each refined patch: its oriented triangles, new vertices and spacing.
-            let jobs: Vec<FitJob> = patches
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| needs_fit(p))
-                .map(|(pi, p)| {
-                    let tris_p: Vec<[u32; 3]> = patch_range[pi]
-                        .clone()
-                        .filter(|&t| alive[t])
-                        .map(oriented)
-                        .collect();
-                    let first = base_w as usize + first_new[pi] as usize;
-                    let sigma = p.extra.iter().map(|v| v.sigma).collect();
-                    (pi, tris_p, first..first + p.extra.len(), sigma)
-                })
-                .collect();
-            // First-order volume against the level of each; per component, the patches
-            // whose estimates add up to less than 3·10⁻⁴ of its volume (smallest first)
-            // are left as they are.
-            let mut est: Vec<(usize, Option<f64>)> = jobs
-                .iter()
-                .enumerate()
-                .map(|(j, (pi, tris_p, range, sigma))| {
-                    let p = &patches[*pi];
-                    let e = refine::estimate(&wn, &fitted, tris_p, range.clone(), sigma, p.radius);
-                    (j, e)
-                })
-                .collect();
-            est.sort_by(|a, b| {
-                let key = |e: &Option<f64>| e.map_or(f64::INFINITY, f64::abs);
-                key(&a.1).total_cmp(&key(&b.1)).then(a.0.cmp(&b.0))
-            });
-            let mut skipped = vec![0.0f64; ncomp];
-            for (j, e) in est {
-                let (pi, tris_p, range, sigma) = &jobs[j];
-                let p = &patches[*pi];
-                let c = renumber[p.component as usize] as usize;
-                let Some(e) = e else {
-                    report.fits_rejected += 1;
-                    continue;
-                };
-                // Components without volume (cards, pillows) keep their patches.
-                if volume[c].abs() / 6.0 <= 1e-6 * size[c].powi(3) {
-                    continue;
-                }
-                if skipped[c] + e.abs() < SKIP_FIT * volume[c].abs() / 6.0 {
-                    skipped[c] += e.abs();
-                    continue;
-                }
-                let before = six_volume(&fitted, tris_p);
-                let saved: Vec<DVec3> = fitted[range.clone()].to_vec();
-                match refine::fit(&wn, &mut fitted, tris_p, range.clone(), sigma, p.radius) {
-                    refine::Fit::Fitted(k) => {
-                        // The component keeps its sign and most of its volume (a fit
-                        // that changes it by half spans something else).
-                        let change = six_volume(&fitted, tris_p) - before;
-                        if change.abs() <= 0.5 * volume[c].abs() {
-                            fitted_patch[*pi] = true;
-                            report.fill_vertices_fitted += k;
-                        } else {
-                            fitted[range.clone()].copy_from_slice(&saved);
-                            report.fits_rejected += 1;
-                        }
-                    }
-                    refine::Fit::Rejected => report.fits_rejected += 1,
-                    refine::Fit::Close => {}
-                }
-            }
-            for (k, a) in added.iter_mut().enumerate() {
-                a.0 = fitted[base_w as usize + k];
-            }
-        }
-    }
+    // Refined patches onto the ½ level of the open surface's winding number.
+    let fitted_patch = fit_patches(
+        FitInput {
+            patches: &patches,
+            patch_range: &patch_range,
+            alive: &alive,
+            cand_w: &cand_w,
+            cand_comp: &cand_comp,
+            comp_flip: &comp_flip,
+            renumber: &renumber,
+            volume: &volume,
+            size: &size,
+            wpos,
+            base_w,
+            first_new: &first_new,
+            kept_triangles: tris.len(),
+        },
+        &mut report,
+        &mut added,
+    );
+
     // Refined patches that were not fitted go back to their triangulation on the loop
     // (edge swaps moved the refined one off it); their interior vertices fall out with
     // `compact`. Only when none of the refined triangles was dropped as a conflict.
