@@ -880,22 +880,8 @@ fn is_sound(f: &Fragment) -> bool {
         return false;
     }
     let topo = Topology::new(&f.mesh);
-    let counts = crate::repair::check::check(&topo.triangles, None, topo.welded_positions.len());
-    if !counts.global.is_closed() {
-        return false;
-    }
-    // Two triangles on the same three corners (a reversed pair passes the edge counts).
-    let mut sets: Vec<[u32; 3]> = topo
-        .triangles
-        .iter()
-        .map(|t| {
-            let mut s = *t;
-            s.sort_unstable();
-            s
-        })
-        .collect();
-    sets.sort_unstable();
-    sets.windows(2).all(|w| w[0] != w[1])
+    // Closed, oriented, one fan per vertex, and no two triangles on the same corners.
+    crate::repair::check::is_closed_manifold(&topo.triangles, topo.welded_positions.len())
 }
 
 /// Fragment sets of several parts, concatenated.

@@ -36,6 +36,16 @@ pub(crate) struct Checked {
 /// Checks `tris` (welded ids below `nv`), grouped by `comps` (component per triangle and
 /// their count) or as one group.
 pub(crate) fn check(tris: &[[u32; 3]], comps: Option<(&[u32], usize)>, nv: usize) -> Checked {
+    // One group that is closed (the usual answer) is recognised in one linear pass; a
+    // vertex with two corners (a reversed pair of triangles) sends it down the general
+    // count too, which accepts it.
+    if comps.is_none() && is_closed_manifold(tris, nv) {
+        return Checked {
+            global: Counts::default(),
+            closed_components: usize::from(!tris.is_empty()),
+            conflicts: Vec::new(),
+        };
+    }
     let comp = |t: usize| comps.map_or(0, |c| c.0[t]);
     let ncomp = comps.map_or(1, |c| c.1);
     let mut bad = vec![false; ncomp];
@@ -159,5 +169,172 @@ pub(crate) fn check(tris: &[[u32; 3]], comps: Option<(&[u32], usize)>, nv: usize
         global: g,
         closed_components,
         conflicts,
+    }
+}
+
+/// Whether `tris` (welded ids below `nv`) form a closed, consistently oriented 2-manifold
+/// in the strict sense: no repeated corner, every edge used by exactly two triangles
+/// running opposite ways, the corners at every vertex one fan of at least three
+/// triangles. A vertex of two corners only occurs on two triangles over the same three
+/// corners (a reversed pair, which the edge counts of [`check`] let through), so `true`
+/// also means that no two triangles share their corners. Linear, and local: sides
+/// bucketed by their lower vertex (both sides of an edge land in one small bucket), then
+/// the fans walked through the pairs.
+pub(crate) fn is_closed_manifold(tris: &[[u32; 3]], nv: usize) -> bool {
+    let n = tris.len();
+    if n == 0 || 3 * n >= u32::MAX as usize {
+        return false;
+    }
+    let mut start = vec![0u32; nv + 1];
+    for tri in tris {
+        let [a, b, c] = *tri;
+        if a == b || b == c || a == c || a.max(b).max(c) as usize >= nv {
+            return false;
+        }
+        start[a.min(b) as usize + 1] += 1;
+        start[b.min(c) as usize + 1] += 1;
+        start[c.min(a) as usize + 1] += 1;
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    // Side `3t + k` runs from corner k of triangle t to corner k + 1; its bucket entry
+    // is `upper vertex << 32 | side`, the direction kept apart.
+    let mut fill = start.clone();
+    let mut sides = vec![0u64; 3 * n];
+    let mut forward = vec![false; 3 * n];
+    for (t, tri) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let side = 3 * t + k;
+            let slot = &mut fill[a.min(b) as usize];
+            sides[*slot as usize] = u64::from(a.max(b)) << 32 | side as u64;
+            forward[side] = a < b;
+            *slot += 1;
+        }
+    }
+    drop(fill);
+    let mut twin = vec![0u32; 3 * n];
+    for v in 0..nv {
+        let bucket = &mut sides[start[v] as usize..start[v + 1] as usize];
+        // Pairs of sides on one edge: an even bucket, sorted by upper vertex.
+        if bucket.len() % 2 == 1 {
+            return false;
+        }
+        bucket.sort_unstable();
+        for pair in bucket.chunks_exact(2) {
+            let (x, y) = (pair[0], pair[1]);
+            let (sx, sy) = ((x & 0xffff_ffff) as usize, (y & 0xffff_ffff) as usize);
+            // Same edge, opposite ways, and no third side on it.
+            if x >> 32 != y >> 32 || forward[sx] == forward[sy] {
+                return false;
+            }
+            twin[sx] = sy as u32;
+            twin[sy] = sx as u32;
+        }
+        if bucket
+            .windows(3)
+            .step_by(2)
+            .any(|w| w[1] >> 32 == w[2] >> 32)
+        {
+            return false;
+        }
+    }
+    // Around each vertex: from a corner's side (leaving the vertex), the triangle's side
+    // into the vertex, then its twin, leaves the vertex in the next triangle of the fan.
+    // Every corner is walked once; a fan shorter than the vertex's corner count means two.
+    let mut corners = vec![0u32; nv];
+    for tri in tris {
+        for &v in tri {
+            corners[v as usize] += 1;
+        }
+    }
+    let mut seen = vec![false; 3 * n];
+    let next = |h: u32| twin[(h - h % 3 + (h + 2) % 3) as usize];
+    for (t, tri) in tris.iter().enumerate() {
+        for (k, &v) in tri.iter().enumerate() {
+            let first = (3 * t + k) as u32;
+            if seen[first as usize] {
+                continue;
+            }
+            let (mut h, mut len) = (first, 0u32);
+            loop {
+                seen[h as usize] = true;
+                len += 1;
+                h = next(h);
+                if h == first {
+                    break;
+                }
+                if seen[h as usize] {
+                    return false;
+                }
+            }
+            if len != corners[v as usize] || len < 3 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Octahedron: 6 vertices, 8 faces, outward.
+    fn octahedron() -> Vec<[u32; 3]> {
+        vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ]
+    }
+
+    fn general_closed(tris: &[[u32; 3]], nv: usize) -> bool {
+        // The general count alone (the fast path bypassed by grouping).
+        let comps = vec![0u32; tris.len()];
+        check(tris, Some((&comps, 1)), nv).global.is_closed()
+    }
+
+    #[test]
+    fn fast_path_agrees_with_the_general_count() {
+        let closed = octahedron();
+        assert!(is_closed_manifold(&closed, 6));
+        assert!(general_closed(&closed, 6));
+        // One face missing: boundary.
+        assert!(!is_closed_manifold(&closed[1..], 6));
+        assert!(!general_closed(&closed[1..], 6));
+        // One face flipped: inconsistent edges.
+        let mut flipped = closed.clone();
+        flipped[0].swap(1, 2);
+        assert!(!is_closed_manifold(&flipped, 6));
+        assert!(!general_closed(&flipped, 6));
+        // Two octahedra sharing vertex 4 (a pinch): two fans there.
+        let mut pinched = closed.clone();
+        let map = [6u32, 7, 8, 9, 4, 10];
+        pinched.extend(closed.iter().map(|t| t.map(|v| map[v as usize])));
+        assert!(!is_closed_manifold(&pinched, 11));
+        assert!(!general_closed(&pinched, 11));
+        assert!(check(&pinched, None, 11).global.fans == 1);
+        // A degenerate triangle, an index out of range.
+        assert!(!is_closed_manifold(&[[0, 0, 1]], 2));
+        assert!(!is_closed_manifold(&closed, 5));
+        // A reversed pair: the edge counts accept it, the strict test does not, and
+        // `check` falls back to the counts.
+        let pair = [[0, 1, 2], [0, 2, 1]];
+        assert!(general_closed(&pair, 3));
+        assert!(!is_closed_manifold(&pair, 3));
+        assert!(check(&pair, None, 3).global.is_closed());
+        // The same edge twice in one direction.
+        let mut doubled = closed.clone();
+        doubled.push(closed[0]);
+        assert!(!is_closed_manifold(&doubled, 6));
+        assert!(!check(&doubled, None, 6).global.is_closed());
+        assert!(!is_closed_manifold(&[], 0));
     }
 }

@@ -52,7 +52,9 @@
 //! 8. **Fit**: refined patches are moved onto the ½ level of the open surface's
 //!    generalized winding number, so that a filled hole bounds the solid the winding
 //!    number defines rather than a flat lid over it (patches whose estimated volume
-//!    against the level is negligible are left as they are).
+//!    against the level is negligible are left as they are; when the patches close the
+//!    surface up the estimate needs only their own triangles, and the tree over the
+//!    whole surface is built only for patches that are fitted).
 //!
 //! Linear time apart from sorting small groups and the bounded hole triangulation.
 
@@ -581,14 +583,18 @@ fn fit_patches(
         let c = renumber[p.component as usize] as usize;
         p.fit && bound[c] >= SKIP_FIT * volume[c].abs() / 6.0
     };
-    if patches.iter().any(needs_fit) {
-        let oriented = |t: usize| {
-            let mut w = cand_w[t];
-            if comp_flip[renumber[cand_comp[t] as usize] as usize] {
-                w.swap(1, 2);
-            }
-            w
-        };
+    if !patches.iter().any(needs_fit) {
+        return fitted_patch;
+    }
+    let oriented = |t: usize| {
+        let mut w = cand_w[t];
+        if comp_flip[renumber[cand_comp[t] as usize] as usize] {
+            w.swap(1, 2);
+        }
+        w
+    };
+    // The tree over the open surface: the kept input triangles, oriented.
+    let open_winding = || {
         let open = Mesh {
             positions: wpos[..base_w as usize].to_vec(),
             indices: (0..kept_triangles)
@@ -601,80 +607,124 @@ fn fit_patches(
             surfaces: vec![SurfaceId::exterior(0); open.indices.len()],
             ..open
         };
-        if let Ok(wn) = crate::winding::WindingNumber::new(&open) {
-            let mut fitted: Vec<DVec3> = wpos.to_vec();
-            // Each refined patch: its oriented triangles, new vertices and spacing.
-            let jobs: Vec<FitJob> = patches
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| needs_fit(p))
-                .map(|(pi, p)| {
-                    let tris_p: Vec<[u32; 3]> = patch_range[pi]
+        crate::winding::WindingNumber::new(&open).ok()
+    };
+    let mut fitted: Vec<DVec3> = wpos.to_vec();
+    // Each refined patch: its oriented triangles, new vertices and spacing.
+    let jobs: Vec<FitJob> = patches
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| needs_fit(p))
+        .map(|(pi, p)| {
+            let tris_p: Vec<[u32; 3]> = patch_range[pi]
+                .clone()
+                .filter(|&t| alive[t])
+                .map(oriented)
+                .collect();
+            let first = base_w as usize + first_new[pi] as usize;
+            let sigma = p.extra.iter().map(|v| v.sigma).collect();
+            (pi, tris_p, first..first + p.extra.len(), sigma)
+        })
+        .collect();
+    // When every hole was patched and nothing dropped, the kept triangles and the
+    // patches close up, and the estimates need only the patch triangles (see
+    // `refine::Level::Closed`); otherwise the tree over the open surface.
+    let closed_up = report.holes_filled == report.holes_found
+        && report.holes_left_open.broken == 0
+        && alive.iter().all(|&a| a);
+    let patch_triangles: Vec<refine::PatchTriangles> = if closed_up {
+        patch_range
+            .iter()
+            .map(|range| {
+                refine::PatchTriangles::new(
+                    range
                         .clone()
-                        .filter(|&t| alive[t])
-                        .map(oriented)
-                        .collect();
-                    let first = base_w as usize + first_new[pi] as usize;
-                    let sigma = p.extra.iter().map(|v| v.sigma).collect();
-                    (pi, tris_p, first..first + p.extra.len(), sigma)
-                })
-                .collect();
-            // First-order volume against the level of each; per component, the patches
-            // whose estimates add up to less than 3·10⁻⁴ of its volume (smallest first)
-            // are left as they are.
-            let mut est: Vec<(usize, Option<f64>)> = jobs
-                .iter()
-                .enumerate()
-                .map(|(j, (pi, tris_p, range, sigma))| {
-                    let p = &patches[*pi];
-                    let e = refine::estimate(&wn, &fitted, tris_p, range.clone(), sigma, p.radius);
-                    (j, e)
-                })
-                .collect();
-            est.sort_by(|a, b| {
-                let key = |e: &Option<f64>| e.map_or(f64::INFINITY, f64::abs);
-                key(&a.1).total_cmp(&key(&b.1)).then(a.0.cmp(&b.0))
-            });
-            let mut skipped = vec![0.0f64; ncomp];
-            for (j, e) in est {
-                let (pi, tris_p, range, sigma) = &jobs[j];
-                let p = &patches[*pi];
-                let c = renumber[p.component as usize] as usize;
-                let Some(e) = e else {
-                    report.fits_rejected += 1;
-                    continue;
-                };
-                // Components without volume (cards, pillows) keep their patches.
-                if volume[c].abs() / 6.0 <= 1e-6 * size[c].powi(3) {
-                    continue;
-                }
-                if skipped[c] + e.abs() < SKIP_FIT * volume[c].abs() / 6.0 {
-                    skipped[c] += e.abs();
-                    continue;
-                }
-                let before = six_volume(&fitted, tris_p);
-                let saved: Vec<DVec3> = fitted[range.clone()].to_vec();
-                match refine::fit(&wn, &mut fitted, tris_p, range.clone(), sigma, p.radius) {
-                    refine::Fit::Fitted(k) => {
-                        // The component keeps its sign and most of its volume (a fit
-                        // that changes it by half spans something else).
-                        let change = six_volume(&fitted, tris_p) - before;
-                        if change.abs() <= 0.5 * volume[c].abs() {
-                            fitted_patch[*pi] = true;
-                            report.fill_vertices_fitted += k;
-                        } else {
-                            fitted[range.clone()].copy_from_slice(&saved);
-                            report.fits_rejected += 1;
-                        }
-                    }
-                    refine::Fit::Rejected => report.fits_rejected += 1,
-                    refine::Fit::Close => {}
-                }
-            }
-            for (k, a) in added.iter_mut().enumerate() {
-                a.0 = fitted[base_w as usize + k];
-            }
+                        .map(|t| oriented(t).map(|i| fitted[i as usize]))
+                        .collect(),
+                )
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut wn = if closed_up { None } else { open_winding() };
+    let Some(level) = (match &wn {
+        Some(w) => Some(refine::Level::Tree(w)),
+        None if closed_up => Some(refine::Level::Closed(&patch_triangles)),
+        None => None,
+    }) else {
+        return fitted_patch;
+    };
+    // First-order volume against the level of each; per component, the patches whose
+    // estimates add up to less than 3·10⁻⁴ of its volume (smallest first) are left as
+    // they are.
+    let mut est: Vec<(usize, Option<f64>)> = jobs
+        .iter()
+        .enumerate()
+        .map(|(j, (pi, tris_p, range, sigma))| {
+            let p = &patches[*pi];
+            let e = refine::estimate(&level, &fitted, tris_p, range.clone(), sigma, p.radius);
+            (j, e)
+        })
+        .collect();
+    est.sort_by(|a, b| {
+        let key = |e: &Option<f64>| e.map_or(f64::INFINITY, f64::abs);
+        key(&a.1).total_cmp(&key(&b.1)).then(a.0.cmp(&b.0))
+    });
+    let mut skipped = vec![0.0f64; ncomp];
+    let mut to_fit = Vec::new();
+    for (j, e) in est {
+        let (pi, ..) = &jobs[j];
+        let p = &patches[*pi];
+        let c = renumber[p.component as usize] as usize;
+        let Some(e) = e else {
+            report.fits_rejected += 1;
+            continue;
+        };
+        // Components without volume (cards, pillows) keep their patches.
+        if volume[c].abs() / 6.0 <= 1e-6 * size[c].powi(3) {
+            continue;
         }
+        if skipped[c] + e.abs() < SKIP_FIT * volume[c].abs() / 6.0 {
+            skipped[c] += e.abs();
+            continue;
+        }
+        to_fit.push(j);
+    }
+    if to_fit.is_empty() {
+        return fitted_patch;
+    }
+    if wn.is_none() {
+        wn = open_winding();
+    }
+    let Some(wn) = wn else {
+        return fitted_patch;
+    };
+    for j in to_fit {
+        let (pi, tris_p, range, sigma) = &jobs[j];
+        let p = &patches[*pi];
+        let c = renumber[p.component as usize] as usize;
+        let before = six_volume(&fitted, tris_p);
+        let saved: Vec<DVec3> = fitted[range.clone()].to_vec();
+        match refine::fit(&wn, &mut fitted, tris_p, range.clone(), sigma, p.radius) {
+            refine::Fit::Fitted(k) => {
+                // The component keeps its sign and most of its volume (a fit that
+                // changes it by half spans something else).
+                let change = six_volume(&fitted, tris_p) - before;
+                if change.abs() <= 0.5 * volume[c].abs() {
+                    fitted_patch[*pi] = true;
+                    report.fill_vertices_fitted += k;
+                } else {
+                    fitted[range.clone()].copy_from_slice(&saved);
+                    report.fits_rejected += 1;
+                }
+            }
+            refine::Fit::Rejected => report.fits_rejected += 1,
+            refine::Fit::Close => {}
+        }
+    }
+    for (k, a) in added.iter_mut().enumerate() {
+        a.0 = fitted[base_w as usize + k];
     }
     fitted_patch
 }

@@ -16,7 +16,8 @@
 //!   most π), in rounds until nothing splits. Loop edges and edges of the mesh are never
 //!   created or swapped.
 //! - [`estimate`]: the patch's volume against the level to first order, so that patches
-//!   already close to it are left alone.
+//!   already close to it are left alone ([`Level`]: from the tree, or, when the patches
+//!   close the surface up, from the patch triangles alone).
 //! - [`fit`]: in rounds, each interior vertex steps down the winding number's gradient
 //!   towards `w = ½` (regula falsi once the level is within reach), the patch is relaxed
 //!   tangentially while it still moves, and steps that would flip a triangle are undone.
@@ -230,13 +231,137 @@ impl Patch {
     }
 }
 
+/// The open surface's winding number where [`estimate`] needs it.
+pub(crate) enum Level<'a> {
+    /// Evaluated by the tree over the open surface.
+    Tree(&'a WindingNumber),
+    /// The open surface plus these patches (every patch, oriented outward) is closed and
+    /// bounds a solid whose winding number is 1 inside and 0 outside: then the open
+    /// surface's winding number at `q` is that integer minus the patches' own, which
+    /// needs only the patch triangles. [`estimate`] evaluates it just off a patch, on
+    /// the side it knows.
+    Closed(&'a [PatchTriangles]),
+}
+
+/// One patch's triangles for [`Level::Closed`], with what its far field needs.
+pub(crate) struct PatchTriangles {
+    triangles: Vec<[DVec3; 3]>,
+    /// Area-weighted centroid, radius of a ball about it holding every corner, and the
+    /// summed area vectors (the dipole moment; the first moment about the area
+    /// centroid vanishes for a flat patch).
+    centre: DVec3,
+    radius: f64,
+    area_vector: DVec3,
+}
+
+impl PatchTriangles {
+    pub(crate) fn new(triangles: Vec<[DVec3; 3]>) -> Self {
+        let (mut weight, mut sum, mut area_vector) = (0.0, DVec3::ZERO, DVec3::ZERO);
+        for t in &triangles {
+            let a = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]);
+            let l = a.length();
+            weight += l;
+            sum += l * (t[0] + t[1] + t[2]) / 3.0;
+            area_vector += a;
+        }
+        let centre = if weight > 0.0 {
+            sum / weight
+        } else {
+            triangles.first().map_or(DVec3::ZERO, |t| t[0])
+        };
+        let radius = triangles
+            .iter()
+            .flatten()
+            .map(|v| v.distance(centre))
+            .fold(0.0, f64::max);
+        PatchTriangles {
+            triangles,
+            centre,
+            radius,
+            area_vector,
+        }
+    }
+
+    /// The patch's solid angle seen from `q`: exact within [`FAR`] radii of its centre,
+    /// its dipole term beyond (relative error about `(radius / distance)²`).
+    fn solid_angle(&self, q: DVec3) -> f64 {
+        let r = self.centre - q;
+        let d2 = r.length_squared();
+        if d2 > (FAR * self.radius).powi(2) {
+            return self.area_vector.dot(r) / (d2 * d2.sqrt());
+        }
+        solid_angle_sum(&self.triangles, q)
+    }
+}
+
+/// `Σ solid_angle(t, q)` over `tris` with one `atan2`: each triangle's half angle is the
+/// argument of `den + i·num` in Van Oosterom and Strackee's formula (see
+/// [`solid_angle`](crate::winding::solid_angle), whose in-plane rule it keeps), so the sum is the argument of their
+/// product plus the turns it makes, counted where it crosses the negative real axis
+/// (each factor turns it by less than π either way).
+fn solid_angle_sum(tris: &[[DVec3; 3]], q: DVec3) -> f64 {
+    let (mut re, mut im) = (1.0f64, 0.0f64);
+    let mut turns = 0i32;
+    for t in tris {
+        let (a, b, c) = (t[0] - q, t[1] - q, t[2] - q);
+        let num = a.dot(b.cross(c));
+        let (la, lb, lc) = (a.length(), b.length(), c.length());
+        let l = la * lb * lc;
+        if num.abs() <= l * crate::winding::COPLANAR {
+            continue;
+        }
+        let den = l + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+        // The factor scaled by 1/l (its modulus is then at most 4).
+        let inv = 1.0 / l;
+        let (fr, fi) = (den * inv, num * inv);
+        let nr = re * fr - im * fi;
+        // `+ 0.0` turns −0 into +0, so the axis itself counts as the upper half plane.
+        let ni = (re * fi + im * fr) + 0.0;
+        if im >= 0.0 && ni < 0.0 && fi > 0.0 {
+            turns += 1;
+        } else if im < 0.0 && ni >= 0.0 && fi < 0.0 {
+            turns -= 1;
+        }
+        (re, im) = (nr, ni);
+        let m = re.abs().max(im.abs());
+        if !(1e-100..=1e100).contains(&m) {
+            (re, im) = (re / m, im / m);
+        }
+    }
+    2.0 * (im.atan2(re) + std::f64::consts::TAU * f64::from(turns))
+}
+
+/// Distance, in patch radii, beyond which [`Level::Closed`] takes a patch's dipole term.
+const FAR: f64 = 3.0;
+
+impl Level<'_> {
+    /// The winding number at `p + h·n` and `p − h·n`, with `n` the patch's outward normal
+    /// at `p` and `h` small against the patch's curvature.
+    fn across(&self, p: DVec3, n: DVec3, h: f64) -> (f64, f64) {
+        let (out, inn) = (p + n * h, p - n * h);
+        match self {
+            Level::Tree(wn) => (wn.at(out), wn.at(inn)),
+            Level::Closed(patches) => {
+                let (mut s_out, mut s_in) = (0.0, 0.0);
+                for patch in *patches {
+                    s_out += patch.solid_angle(out);
+                    s_in += patch.solid_angle(inn);
+                }
+                let k = 0.25 * std::f64::consts::FRAC_1_PI;
+                (-s_out * k, 1.0 - s_in * k)
+            }
+        }
+    }
+}
+
 /// The volume between a patch (triangles `tris` on `pos`, new vertices `movable`) and
-/// the level `w = ½`, to first order: `Σ area · (w − ½) / |∇w|` over the new vertices
-/// (positive when the level lies outward; at most [`ESTIMATE_SAMPLES`] of them,
-/// evenly strided, scaled to the patch's area). `None` when some vertex's level is farther
-/// than `limit` by this estimate (the patch spans something else).
+/// the level `w = ½`, to first order: `Σ area · (w − ½) / |∂w/∂n|` over the new vertices
+/// (positive when the level lies outward; at most [`ESTIMATE_SAMPLES`] of them, evenly
+/// strided, scaled to the patch's area), with `w` and its derivative along the vertex
+/// normal `n` from central differences across the patch. `None` when some vertex's
+/// level is farther than `limit` by this estimate (the patch spans something else).
 pub(crate) fn estimate(
-    wn: &WindingNumber,
+    level: &Level<'_>,
     pos: &[DVec3],
     tris: &[[u32; 3]],
     movable: std::ops::Range<usize>,
@@ -246,13 +371,16 @@ pub(crate) fn estimate(
     let first = movable.start;
     let m = movable.len();
     let mut area = vec![0.0f64; m];
+    let mut normal = vec![DVec3::ZERO; m];
     for t in tris {
         let [a, b, c] = t.map(|i| pos[i as usize]);
+        let cross = (b - a).cross(c - a);
         // A third of the triangle's area to each corner.
-        let third = (b - a).cross(c - a).length() / 6.0;
+        let third = cross.length() / 6.0;
         for &v in t {
             if let Some(k) = (v as usize).checked_sub(first).filter(|&k| k < m) {
                 area[k] += third;
+                normal[k] += cross;
             }
         }
     }
@@ -260,16 +388,16 @@ pub(crate) fn estimate(
     let stride = m.div_ceil(ESTIMATE_SAMPLES).max(1);
     let (mut volume, mut sampled) = (0.0, 0.0);
     for k in (0..m).step_by(stride) {
+        let n = normal[k].normalize_or_zero();
+        if n == DVec3::ZERO {
+            return None;
+        }
         sampled += area[k];
-        let p = pos[first + k];
-        let w = wn.at(p);
         let h = 0.05 * sigma[k];
-        let grad = DVec3::new(
-            wn.at(p + DVec3::X * h) - w,
-            wn.at(p + DVec3::Y * h) - w,
-            wn.at(p + DVec3::Z * h) - w,
-        ) / h;
-        let d = (w - 0.5).abs() / grad.length();
+        let (w_out, w_in) = level.across(pos[first + k], n, h);
+        let w = 0.5 * (w_out + w_in);
+        let slope = (w_in - w_out) / (2.0 * h);
+        let d = (w - 0.5).abs() / slope.abs();
         if d.is_nan() || d >= limit {
             return None;
         }
@@ -574,3 +702,52 @@ fn step_to_level(wn: &WindingNumber, p0: DVec3, dir: DVec3, f0: f64, reach: f64)
 /// `|w − ½|` left at both ends of a converged bracket above which the bracket holds the
 /// open surface (a jump of w), not its ½ level.
 const JUMP: f64 = 0.05;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::Rng;
+    use crate::winding::solid_angle;
+
+    /// The one-`atan2` sum against the per-triangle sum: random fans and closed
+    /// octahedra seen from points near, inside and far, and from their own corners.
+    #[test]
+    fn solid_angle_sum_matches_the_sum_of_solid_angles() {
+        let mut rng = Rng::new(11);
+        for case in 0..400 {
+            let n = 3 + case % 40;
+            let centre = rng.in_unit_ball();
+            // A wavy fan of n triangles around `centre` (a patch), some cases closed
+            // up by a second fan below (a solid: sums near ±4π).
+            let ring: Vec<DVec3> = (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    centre
+                        + DVec3::new(a.cos(), a.sin(), 0.3 * (3.0 * a).sin())
+                        + rng.in_unit_ball() * 0.05
+                })
+                .collect();
+            let top = centre + DVec3::Z * (0.5 * rng.in_unit_ball().x);
+            let mut tris: Vec<[DVec3; 3]> =
+                (0..n).map(|k| [top, ring[k], ring[(k + 1) % n]]).collect();
+            if case % 2 == 1 {
+                let bottom = centre - DVec3::Z * 0.8;
+                tris.extend((0..n).map(|k| [bottom, ring[(k + 1) % n], ring[k]]));
+            }
+            for probe in 0..8 {
+                let q = match probe {
+                    0 => top,
+                    1 => ring[0],
+                    2 => centre,
+                    _ => centre + rng.in_unit_ball() * (0.2 * probe as f64),
+                };
+                let one: f64 = tris.iter().map(|t| solid_angle(t[0], t[1], t[2], q)).sum();
+                let fast = solid_angle_sum(&tris, q);
+                assert!(
+                    (one - fast).abs() <= 1e-9,
+                    "case {case} probe {probe}: {one} vs {fast}"
+                );
+            }
+        }
+    }
+}

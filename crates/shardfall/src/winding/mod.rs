@@ -228,7 +228,7 @@ fn is_degenerate(a: DVec3, b: DVec3, c: DVec3) -> bool {
 }
 
 /// Relative size of `a·(b×c)` below which `p` counts as in the triangle's plane.
-const COPLANAR: f64 = 1.0 / (1u64 << 40) as f64;
+pub(crate) const COPLANAR: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// Signed solid angle of triangle `abc` seen from `p` (positive when `p` sees the
 /// triangle counter-clockwise, i.e. from behind its normal), by Van Oosterom and
