@@ -337,4 +337,77 @@ mod tests {
         assert!(!check(&doubled, None, 6).global.is_closed());
         assert!(!is_closed_manifold(&[], 0));
     }
+
+    /// The general count's verdict plus its "no two triangles on the same corners".
+    fn closed_without_pairs(tris: &[[u32; 3]], nv: usize) -> bool {
+        let mut sets: Vec<[u32; 3]> = tris
+            .iter()
+            .map(|t| {
+                let mut s = *t;
+                s.sort_unstable();
+                s
+            })
+            .collect();
+        sets.sort_unstable();
+        general_closed(tris, nv) && sets.windows(2).all(|w| w[0] != w[1])
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
+        /// Icospheres (several, sharing vertices when asked) under random damage —
+        /// triangles dropped, flipped, doubled, reversed, vertices merged — judged the
+        /// same by the one-pass test and by the general count.
+        #[test]
+        fn prop_one_pass_test_agrees_with_the_counts(
+            subdivisions in 0u32..3,
+            spheres in 1usize..3,
+            share in proptest::bool::ANY,
+            edits in proptest::collection::vec((0u8..5, 0usize..1000, 0usize..1000), 0..4),
+        ) {
+            let one = crate::mesh::primitives::icosphere(subdivisions, 1.0);
+            let nv1 = one.positions.len() as u32;
+            let mut tris: Vec<[u32; 3]> = Vec::new();
+            for k in 0..spheres as u32 {
+                // A second sphere on fresh vertices, or pinched to the first at vertex 0.
+                tris.extend(one.indices.iter().map(|t| {
+                    t.map(|v| if share && v == 0 { 0 } else { v + k * nv1 })
+                }));
+            }
+            let mut nv = spheres * nv1 as usize;
+            for (kind, i, j) in edits {
+                let n = tris.len();
+                if n == 0 {
+                    break;
+                }
+                let t = i % n;
+                match kind {
+                    0 => { tris.remove(t); }
+                    1 => tris[t].swap(1, 2),
+                    2 => tris.push(tris[t]),
+                    3 => { let r = [tris[t][0], tris[t][2], tris[t][1]]; tris.push(r); }
+                    _ => {
+                        // Merge two vertices (may make degenerate or non-manifold edges).
+                        let (a, b) = ((i % nv) as u32, (j % nv) as u32);
+                        for tri in &mut tris {
+                            for v in tri.iter_mut() {
+                                if *v == b {
+                                    *v = a;
+                                }
+                            }
+                        }
+                    }
+                }
+                nv = nv.max(1);
+            }
+            proptest::prop_assert_eq!(
+                is_closed_manifold(&tris, nv),
+                closed_without_pairs(&tris, nv) && !tris.is_empty()
+            );
+            // `check` itself: the same counts whichever way it goes.
+            let fast = check(&tris, None, nv);
+            let comps = vec![0u32; tris.len()];
+            let slow = check(&tris, Some((&comps, 1)), nv);
+            proptest::prop_assert_eq!(fast.global, slow.global);
+        }
+    }
 }
