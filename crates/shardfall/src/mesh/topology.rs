@@ -105,8 +105,8 @@ impl Topology {
         let shift = 64 - bits;
         let mask = (1usize << bits) - 1;
         let mut table = vec![u32::MAX; 1 << bits];
-        let mut keys: Vec<[u64; 3]> = Vec::new();
-        let mut welded_positions = Vec::new();
+        let mut keys: Vec<[u64; 3]> = Vec::with_capacity(n);
+        let mut welded_positions = Vec::with_capacity(n);
         let mut weld = Vec::with_capacity(n);
         for &p in &mesh.positions {
             let key = pos_key(p);

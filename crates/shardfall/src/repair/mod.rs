@@ -1012,19 +1012,33 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
     // patch triangle (its reverse, a zero-volume pillow, or the same triangle filled
     // from two loops through split copies of one vertex) is dropped, even where its
     // edges are free.
+    // The patches' corner sets (few) go into the table and the kept triangles are looked
+    // up in it, rather than the other way round.
     if !patches.is_empty() {
-        let mut sets: weld::GridMap<[u32; 3], ()> = weld::GridMap::default();
-        for tri in &cand_w[..tris.len()] {
-            let mut s = *tri;
-            s.sort_unstable();
-            sets.insert(s, ());
-        }
-        for t in tris.len()..cand_w.len() {
+        let sorted = |t: usize| {
             let mut s = cand_w[t];
             s.sort_unstable();
-            if sets.insert(s, ()).is_some() {
-                alive[t] = false;
-                report.conflicts_dropped += 1;
+            s
+        };
+        let mut sets: weld::GridMap<[u32; 3], u32> = weld::GridMap::default();
+        for (t, live) in alive.iter_mut().enumerate().skip(tris.len()) {
+            match sets.entry(sorted(t)) {
+                // An earlier patch triangle has these corners.
+                std::collections::hash_map::Entry::Occupied(_) => {
+                    *live = false;
+                    report.conflicts_dropped += 1;
+                }
+                std::collections::hash_map::Entry::Vacant(v) => {
+                    v.insert(t as u32);
+                }
+            }
+        }
+        for t in 0..tris.len() {
+            if let Some(&p) = sets.get(&sorted(t)) {
+                if alive[p as usize] {
+                    alive[p as usize] = false;
+                    report.conflicts_dropped += 1;
+                }
             }
         }
     }
