@@ -182,10 +182,11 @@ pub(crate) fn check(tris: &[[u32; 3]], comps: Option<(&[u32], usize)>, nv: usize
 /// the fans walked through the pairs.
 pub(crate) fn is_closed_manifold(tris: &[[u32; 3]], nv: usize) -> bool {
     let n = tris.len();
-    if n == 0 || 3 * n >= u32::MAX as usize {
+    if n == 0 || 3 * n >= u32::MAX as usize || nv >= 1 << 31 {
         return false;
     }
     let mut start = vec![0u32; nv + 1];
+    let mut corners = vec![0u32; nv];
     for tri in tris {
         let [a, b, c] = *tri;
         if a == b || b == c || a == c || a.max(b).max(c) as usize >= nv {
@@ -194,22 +195,23 @@ pub(crate) fn is_closed_manifold(tris: &[[u32; 3]], nv: usize) -> bool {
         start[a.min(b) as usize + 1] += 1;
         start[b.min(c) as usize + 1] += 1;
         start[c.min(a) as usize + 1] += 1;
+        corners[a as usize] += 1;
+        corners[b as usize] += 1;
+        corners[c as usize] += 1;
     }
     for v in 0..nv {
         start[v + 1] += start[v];
     }
     // Side `3t + k` runs from corner k of triangle t to corner k + 1; its bucket entry
-    // is `upper vertex << 32 | side`, the direction kept apart.
+    // is `upper vertex << 33 | runs upwards << 32 | side`.
     let mut fill = start.clone();
     let mut sides = vec![0u64; 3 * n];
-    let mut forward = vec![false; 3 * n];
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            let side = 3 * t + k;
             let slot = &mut fill[a.min(b) as usize];
-            sides[*slot as usize] = u64::from(a.max(b)) << 32 | side as u64;
-            forward[side] = a < b;
+            sides[*slot as usize] =
+                u64::from(a.max(b)) << 33 | u64::from(a < b) << 32 | (3 * t + k) as u64;
             *slot += 1;
         }
     }
@@ -217,38 +219,28 @@ pub(crate) fn is_closed_manifold(tris: &[[u32; 3]], nv: usize) -> bool {
     let mut twin = vec![0u32; 3 * n];
     for v in 0..nv {
         let bucket = &mut sides[start[v] as usize..start[v + 1] as usize];
-        // Pairs of sides on one edge: an even bucket, sorted by upper vertex.
+        // Pairs of sides on one edge: an even bucket, sorted by upper vertex, each pair
+        // one side each way (the downward one first) and no third side on its edge.
         if bucket.len() % 2 == 1 {
             return false;
         }
         bucket.sort_unstable();
+        let mut previous = u64::MAX;
         for pair in bucket.chunks_exact(2) {
             let (x, y) = (pair[0], pair[1]);
-            let (sx, sy) = ((x & 0xffff_ffff) as usize, (y & 0xffff_ffff) as usize);
-            // Same edge, opposite ways, and no third side on it.
-            if x >> 32 != y >> 32 || forward[sx] == forward[sy] {
+            if x >> 33 != y >> 33 || x >> 32 & 1 != 0 || y >> 32 & 1 != 1 || x >> 33 == previous {
                 return false;
             }
-            twin[sx] = sy as u32;
-            twin[sy] = sx as u32;
-        }
-        if bucket
-            .windows(3)
-            .step_by(2)
-            .any(|w| w[1] >> 32 == w[2] >> 32)
-        {
-            return false;
+            previous = x >> 33;
+            let (sx, sy) = (x as u32, y as u32);
+            twin[sx as usize] = sy;
+            twin[sy as usize] = sx;
         }
     }
+    drop(sides);
     // Around each vertex: from a corner's side (leaving the vertex), the triangle's side
     // into the vertex, then its twin, leaves the vertex in the next triangle of the fan.
     // Every corner is walked once; a fan shorter than the vertex's corner count means two.
-    let mut corners = vec![0u32; nv];
-    for tri in tris {
-        for &v in tri {
-            corners[v as usize] += 1;
-        }
-    }
     let mut seen = vec![false; 3 * n];
     let next = |h: u32| twin[(h - h % 3 + (h + 2) % 3) as usize];
     for (t, tri) in tris.iter().enumerate() {
