@@ -10,7 +10,7 @@ use super::complex::{Complex, GRID};
 use super::FractureError;
 use super::FractureOptions;
 use crate::math::exact::{
-    sign_det_pq1, sign_edge_point, sign_tri_point, sign_vertex, to_f64, tri_point_barycentric,
+    f3, sign_det_pq1, sign_edge_point_f, sign_tri_point_f, sign_vertex, tri_point_barycentric_f,
     Coord, IPlane,
 };
 use crate::mesh::{Mesh, Topology};
@@ -230,8 +230,20 @@ struct ClipScratch {
     visited: Vec<u32>,
     ears: Vec<[usize; 3]>,
     ear_idx: Vec<usize>,
-    vals: Vec<(u32, [i128; 3])>,
+    vals: Vec<PlaneVals>,
+    /// Per plane of the complex: `[stamp, index into vals]`, valid for the triangle whose
+    /// stamp it holds.
+    plane_slot: Vec<[u32; 2]>,
+    serial: u32,
     tri_points: Vec<(u32, u32)>,
+}
+
+/// A plane's exact values at a triangle's three corners, and the same as `f64` (by
+/// [`crate::math::exact::to_f64`], converted once for every predicate that filters with them).
+#[derive(Clone, Copy)]
+struct PlaneVals {
+    v: [i128; 3],
+    f: [f64; 3],
 }
 
 /// Per-triangle scratch: plane values at the three corners.
@@ -241,15 +253,20 @@ struct TriCtx {
     x: [Coord; 3],
     /// `x` as `f64` (exact: grid coordinates are below 2^53).
     xf: [[f64; 3]; 3],
-    vals: Vec<(u32, [i128; 3])>,
+    vals: Vec<PlaneVals>,
+    /// `[stamp, index into vals]` per plane (see [`ClipScratch::plane_slot`]).
+    plane_slot: Vec<[u32; 2]>,
+    stamp: u32,
     /// Triangle × complex edge points this triangle has made, `(edge, pool id)`.
     tri_points: Vec<(u32, u32)>,
 }
 
 impl TriCtx {
-    fn vals(&mut self, cx: &Complex, plane: u32) -> [i128; 3] {
-        if let Some((_, v)) = self.vals.iter().find(|(p, _)| *p == plane) {
-            return *v;
+    #[inline]
+    fn vals(&mut self, cx: &Complex, plane: u32) -> PlaneVals {
+        let [seen, i] = self.plane_slot[plane as usize];
+        if seen == self.stamp {
+            return self.vals[i as usize];
         }
         let pl = &cx.planes[plane as usize];
         let v = [
@@ -257,8 +274,10 @@ impl TriCtx {
             pl.eval(&self.x[1]),
             pl.eval(&self.x[2]),
         ];
-        self.vals.push((plane, v));
-        v
+        let pv = PlaneVals { v, f: f3(&v) };
+        self.plane_slot[plane as usize] = [self.stamp, self.vals.len() as u32];
+        self.vals.push(pv);
+        pv
     }
 }
 
@@ -517,12 +536,24 @@ impl<'a> Cut<'a> {
         let xf = x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
         let mut tri_points = std::mem::take(&mut sc.tri_points);
         tri_points.clear();
+        let mut plane_slot = std::mem::take(&mut sc.plane_slot);
+        if plane_slot.len() < self.cx.planes.len() {
+            plane_slot.resize(self.cx.planes.len(), [0, 0]);
+        }
+        // Stamp 0 is never handed out: new entries are never valid.
+        sc.serial = sc.serial.wrapping_add(1);
+        if sc.serial == 0 {
+            plane_slot.fill([0, 0]);
+            sc.serial = 1;
+        }
         let mut ctx = TriCtx {
             t,
             w,
             x,
             xf,
             vals,
+            plane_slot,
+            stamp: sc.serial,
             tri_points,
         };
         let (mut queue, mut visited) = (
@@ -564,6 +595,7 @@ impl<'a> Cut<'a> {
         sc.queue = queue;
         sc.visited = visited;
         sc.vals = ctx.vals;
+        sc.plane_slot = ctx.plane_slot;
         sc.tri_points = ctx.tri_points;
         self.scratch = Some(sc);
         Ok(())
@@ -575,29 +607,31 @@ impl<'a> Cut<'a> {
         let sv = ctx.vals(cx, s);
         let ps = &cx.planes[s as usize];
         Ok(match v {
-            PV::Corner(i) => sign_vertex(sv[i as usize], ps),
+            PV::Corner(i) => sign_vertex(sv.v[i as usize], ps),
             PV::Edge { k, plane } => {
                 let pv = ctx.vals(cx, plane);
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
-                sign_edge_point(
-                    pv[i],
-                    pv[j],
-                    sv[i],
-                    sv[j],
+                sign_edge_point_f(
+                    pv.v[i],
+                    pv.v[j],
+                    sv.v[i],
+                    sv.v[j],
+                    [pv.f[i], pv.f[j], sv.f[i], sv.f[j]],
                     &cx.planes[plane as usize].n,
                     &ps.n,
                 )
             }
             PV::Tri { p, q } => {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
-                let den = sign_det_pq1(&pv, &qv);
+                let den = sign_det_pq1(&pv.v, &qv.v);
                 if den == 0 {
                     return Ok(1);
                 }
-                sign_tri_point(
-                    &pv,
-                    &qv,
-                    &sv,
+                sign_tri_point_f(
+                    &pv.v,
+                    &qv.v,
+                    &sv.v,
+                    [pv.f, qv.f, sv.f],
                     &cx.planes[p as usize].n,
                     &cx.planes[q as usize].n,
                     &ps.n,
@@ -857,8 +891,8 @@ impl<'a> Cut<'a> {
             PV::Corner(i) => Ok((ctx.w[i as usize], Attr::Orig(orig[i as usize]))),
             PV::Edge { k, plane } => {
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
-                let pv = ctx.vals(cx, plane);
-                let t_local = to_f64(pv[i]) / (to_f64(pv[i]) - to_f64(pv[j]));
+                let pf = ctx.vals(cx, plane).f;
+                let t_local = pf[i] / (pf[i] - pf[j]);
                 let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0));
                 let (a, b) = (ctx.w[i], ctx.w[j]);
                 let key = Key::Edge(a.min(b), a.max(b), plane);
@@ -866,11 +900,11 @@ impl<'a> Cut<'a> {
                     return Ok((id, attr));
                 }
                 let (lo, hi, plo, phi) = if a < b {
-                    (a, b, pv[i], pv[j])
+                    (a, b, pf[i], pf[j])
                 } else {
-                    (b, a, pv[j], pv[i])
+                    (b, a, pf[j], pf[i])
                 };
-                let t = (to_f64(plo) / (to_f64(plo) - to_f64(phi))).clamp(0.0, 1.0);
+                let t = (plo / (plo - phi)).clamp(0.0, 1.0);
                 let (pa, pb) = (
                     self.topo.welded_positions[lo as usize],
                     self.topo.welded_positions[hi as usize],
@@ -880,7 +914,7 @@ impl<'a> Cut<'a> {
             PV::Tri { p, q } => {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
                 let edge = self.find_edge(ctx, p, q)?;
-                let bary = tri_point_barycentric(&pv, &qv);
+                let bary = tri_point_barycentric_f(pv.f, qv.f);
                 let attr = Attr::Bary(orig, bary);
                 if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
                     return Ok((id, attr));
@@ -893,8 +927,8 @@ impl<'a> Cut<'a> {
                 let id = match self.pool.get(key) {
                     Some(id) => id,
                     None => {
-                        let (sp, sq) = (order.map(|k| pv[k]), order.map(|k| qv[k]));
-                        let b = tri_point_barycentric(&sp, &sq);
+                        let (sp, sq) = (order.map(|k| pv.f[k]), order.map(|k| qv.f[k]));
+                        let b = tri_point_barycentric_f(sp, sq);
                         let [a, bb, c] =
                             order.map(|k| self.topo.welded_positions[ctx.w[k] as usize]);
                         self.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
@@ -903,7 +937,7 @@ impl<'a> Cut<'a> {
                 ctx.tri_points.push((edge, id));
                 // Which way the surface crosses the edge a→b: n_t·(n_P × n_Q) has the sign of
                 // det(P, Q, 1); the edge runs along ±(n_P × n_Q).
-                let den = sign_det_pq1(&pv, &qv);
+                let den = sign_det_pq1(&pv.v, &qv.v);
                 let e = &cx.edges[edge as usize];
                 let (va, vb) = (cx.vertices[e.a as usize].pos, cx.vertices[e.b as usize].pos);
                 let line = cross_f(&cx.planes[p as usize], &cx.planes[q as usize]);

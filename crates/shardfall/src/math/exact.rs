@@ -131,6 +131,7 @@ pub(crate) fn sign_vertex(value: i128, plane: &IPlane) -> i8 {
 /// `pa, pb` are `P` at the edge's ends (opposite perturbed signs), `qa, qb` are `Q` there.
 /// `Q(E) = (qa·pb − pa·qb) / (pb − pa)`; at an exact zero the δ-coefficient
 /// `(pb − pa)·n_Q − (qb − qa)·n_P` decides.
+#[cfg(test)]
 pub(crate) fn sign_edge_point(
     pa: i128,
     pb: i128,
@@ -139,9 +140,25 @@ pub(crate) fn sign_edge_point(
     np: &[i64; 3],
     nq: &[i64; 3],
 ) -> i8 {
+    let f = [to_f64(pa), to_f64(pb), to_f64(qa), to_f64(qb)];
+    sign_edge_point_f(pa, pb, qa, qb, f, np, nq)
+}
+
+/// [`sign_edge_point`] with `f = [pa, pb, qa, qb]` already converted by [`to_f64`] (the
+/// caller keeps them per plane).
+#[inline]
+pub(crate) fn sign_edge_point_f(
+    pa: i128,
+    pb: i128,
+    qa: i128,
+    qb: i128,
+    f: [f64; 4],
+    np: &[i64; 3],
+    nq: &[i64; 3],
+) -> i8 {
     let den = pb - pa;
     let den_sign = den.signum() as i8;
-    let (fa, fb) = (to_f64(qa) * to_f64(pb), to_f64(pa) * to_f64(qb));
+    let (fa, fb) = (f[2] * f[1], f[0] * f[3]);
     let approx = fa - fb;
     let bound = (fa.abs() + fb.abs()) * 4.0 * f64::EPSILON;
     let num_sign = if approx > bound {
@@ -218,7 +235,7 @@ fn det3_exact(r0: &[i128; 3], r1: &[i128; 3], r2: &[i128; 3]) -> I256 {
     wide(r0[0]) * c0 - wide(r0[1]) * c1 + wide(r0[2]) * c2
 }
 
-fn f3(v: &[i128; 3]) -> [f64; 3] {
+pub(crate) fn f3(v: &[i128; 3]) -> [f64; 3] {
     [to_f64(v[0]), to_f64(v[1]), to_f64(v[2])]
 }
 
@@ -233,6 +250,7 @@ pub(crate) struct Unresolvable;
 /// the corners). Moving the mesh by δ adds `n·δ` to every value of a row, which changes
 /// the numerator by `δ · (n_P det(1,Q,R) + n_Q det(P,1,R) + n_R det(P,Q,1))` and leaves the
 /// denominator alone. The only undecidable case is `R` containing the line `P ∩ Q`.
+#[cfg(test)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sign_tri_point(
     p: &[i128; 3],
@@ -243,7 +261,22 @@ pub(crate) fn sign_tri_point(
     nr: &[i64; 3],
     den_sign: i8,
 ) -> Result<i8, Unresolvable> {
-    let (approx, bound) = det3_f64(f3(p), f3(q), f3(r));
+    sign_tri_point_f(p, q, r, [f3(p), f3(q), f3(r)], np, nq, nr, den_sign)
+}
+
+/// [`sign_tri_point`] with the rows `p, q, r` already converted by [`to_f64`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn sign_tri_point_f(
+    p: &[i128; 3],
+    q: &[i128; 3],
+    r: &[i128; 3],
+    f: [[f64; 3]; 3],
+    np: &[i64; 3],
+    nq: &[i64; 3],
+    nr: &[i64; 3],
+    den_sign: i8,
+) -> Result<i8, Unresolvable> {
+    let (approx, bound) = det3_f64(f[0], f[1], f[2]);
     let num_sign = if approx > bound {
         1
     } else if approx < -bound {
@@ -270,9 +303,14 @@ pub(crate) fn sign_tri_point(
 }
 
 /// Barycentric coordinates (as `f64`) of the point where the triangle meets `P ∩ Q`.
+#[cfg(test)]
 pub(crate) fn tri_point_barycentric(p: &[i128; 3], q: &[i128; 3]) -> [f64; 3] {
+    tri_point_barycentric_f(f3(p), f3(q))
+}
+
+/// [`tri_point_barycentric`] of the rows already converted by [`to_f64`].
+pub(crate) fn tri_point_barycentric_f(pf: [f64; 3], qf: [f64; 3]) -> [f64; 3] {
     // α, β, γ solve [p; q; 1]·[α β γ]ᵀ = [0 0 1]ᵀ.
-    let (pf, qf) = (f3(p), f3(q));
     let d = (pf[1] - pf[0]) * (qf[2] - qf[0]) - (pf[2] - pf[0]) * (qf[1] - qf[0]);
     if d == 0.0 {
         return [1.0 / 3.0; 3];
