@@ -77,8 +77,11 @@ fn winding(pts: &[DVec2], loops: &[Vec<u32>], p: DVec2) -> i32 {
 }
 
 fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
+    // Room for every vertex, edge (at most 3n) and face (at most 2n, and the outer one):
+    // no regrowth.
+    let n = pts.len();
     let mut t: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
+        ConstrainedDelaunayTriangulation::with_capacity(n, 3 * n, 2 * n + 1);
     let mut handles = Vec::with_capacity(pts.len());
     for (i, p) in pts.iter().enumerate() {
         if !p.is_finite() {
@@ -182,24 +185,42 @@ fn flood_inside(
 }
 
 /// The directed boundary of `tris` equals the loops exactly.
+///
+/// Per undirected edge `{a, b}` (`a < b`), the triangles' uses of `a→b` less their uses of
+/// `b→a` must equal the loops' (a use of `a→a` counts for neither): the edge keys with a
+/// `+1` (a triangle's `a→b`, a loop's `b→a`) and with a `−1` must be the same multiset.
 fn exact_boundary(loops: &[Vec<u32>], tris: &[[u32; 3]]) -> bool {
-    let mut count: super::cut::FxMap<(u32, u32), i32> = super::cut::FxMap::default();
+    let key = |a: u32, b: u32| (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+    let edges = 3 * tris.len() + loops.iter().map(Vec::len).sum::<usize>();
+    let mut plus: Vec<u64> = Vec::with_capacity(edges);
+    let mut minus: Vec<u64> = Vec::with_capacity(edges);
+    let mut count = |a: u32, b: u32, forward: bool| {
+        if a == b {
+            return;
+        }
+        if (a < b) == forward {
+            plus.push(key(a, b));
+        } else {
+            minus.push(key(a, b));
+        }
+    };
     for t in tris {
         for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *count.entry((a, b)).or_default() += 1;
-            *count.entry((b, a)).or_default() -= 1;
+            count(t[k], t[(k + 1) % 3], true);
         }
     }
     for l in loops {
         let n = l.len();
         for k in 0..n {
-            let (a, b) = (l[k], l[(k + 1) % n]);
-            *count.entry((a, b)).or_default() -= 1;
-            *count.entry((b, a)).or_default() += 1;
+            count(l[k], l[(k + 1) % n], false);
         }
     }
-    count.values().all(|&c| c == 0)
+    if plus.len() != minus.len() {
+        return false;
+    }
+    plus.sort_unstable();
+    minus.sort_unstable();
+    plus == minus
 }
 
 /// Ear clipping with holes bridged into their outer loop; adds no vertex.
