@@ -60,13 +60,10 @@ impl MassProperties {
         density: f64,
     ) -> Self {
         // Integrals of 1, x, y, z, x², y², z², xy, yz, zx over the solid (Tonon / Eberly).
-        // Positions relative to the origin once per vertex (the same values as per corner).
-        let local: Vec<DVec3> = positions.iter().map(|&p| p - origin).collect();
-        let mut v = 0.0;
-        let mut m1 = DVec3::ZERO;
+        // Positions relative to the origin once per vertex (the same values as per
+        // corner), with their six products (the same products as per corner).
         // x², y², z², xy, yz, zx: per lane `a·a' + b·b' + c·c' + s·s'`, summed left to
         // right (six independent lanes, so the compiler may pair them).
-        let mut m2 = [0.0f64; 6];
         let products = |p: DVec3| {
             [
                 p.x * p.x,
@@ -77,15 +74,25 @@ impl MassProperties {
                 p.z * p.x,
             ]
         };
+        let local: Vec<(DVec3, [f64; 6])> = positions
+            .iter()
+            .map(|&p| {
+                let l = p - origin;
+                (l, products(l))
+            })
+            .collect();
+        let mut v = 0.0;
+        let mut m1 = DVec3::ZERO;
+        let mut m2 = [0.0f64; 6];
         for &[a, b, c] in indices {
-            let p0 = local[a as usize];
-            let p1 = local[b as usize];
-            let p2 = local[c as usize];
+            let (p0, e0) = local[a as usize];
+            let (p1, e1) = local[b as usize];
+            let (p2, e2) = local[c as usize];
             let d = p0.dot(p1.cross(p2));
             v += d;
             let s = p0 + p1 + p2;
             m1 += d * s;
-            let (e0, e1, e2, es) = (products(p0), products(p1), products(p2), products(s));
+            let es = products(s);
             for i in 0..6 {
                 m2[i] += d * (e0[i] + e1[i] + e2[i] + es[i]);
             }
