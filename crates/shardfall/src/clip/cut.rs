@@ -192,7 +192,10 @@ pub(crate) struct Cut<'a> {
     /// Every cell's planes (`cx.cells[c].planes[k]` at `cell_off[c] + k`) as `f64`
     /// `[n, d, err]`, oriented out of the cell, where `err` bounds the rounding error of
     /// `n·x + d` in `f64` at any mesh vertex: a value beyond `±err` has the exact sign.
-    cell_f64: Vec<[f64; 5]>,
+    ///
+    /// Each entry also holds, sixth, `|n|` rounded up by a margin (for bounding a plane's
+    /// values over a ball).
+    cell_f64: Vec<[f64; 6]>,
     /// Per entry of `cell_f64`: `1 / |n|`, rounded down by a margin, to turn plane values
     /// into distances that are never overestimated.
     cell_inv_norm: Vec<f64>,
@@ -253,6 +256,10 @@ struct TriCtx {
     x: [Coord; 3],
     /// `x` as `f64` (exact: grid coordinates are below 2^53).
     xf: [[f64; 3]; 3],
+    /// A ball holding the three corners: centre (their mean in `f64`) and radius (the
+    /// largest distance to a corner, rounded up by a margin).
+    ball: [f64; 3],
+    ball_r: f64,
     vals: Vec<PlaneVals>,
     /// `[stamp, index into vals]` per plane (see [`ClipScratch::plane_slot`]).
     plane_slot: Vec<[u32; 2]>,
@@ -311,7 +318,8 @@ impl<'a> Cut<'a> {
                 // 16 ε of the largest term sum: twice the per-point bound the exact fallback
                 // is otherwise guarded by (evaluation of four terms errs by < 3 ε of it).
                 let err = ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON;
-                cell_f64.push([s * a, s * b, s * c, s * d, err]);
+                let norm = (a * a + b * b + c * c).sqrt();
+                cell_f64.push([s * a, s * b, s * c, s * d, err, norm * GROW]);
                 cell_inv_norm.push(SHRINK / (a * a + b * b + c * c).sqrt());
             }
         }
@@ -463,7 +471,7 @@ impl<'a> Cut<'a> {
             let base = self.cell_off[c as usize] as usize;
             let mut room = f64::INFINITY;
             for (k, cp) in cx.cells[c as usize].planes.iter().enumerate() {
-                let [a, b, cc, d, err] = self.cell_f64[base + k];
+                let [a, b, cc, d, err, _] = self.cell_f64[base + k];
                 let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
                 let s = if v > err {
                     1
@@ -546,11 +554,22 @@ impl<'a> Cut<'a> {
             plane_slot.fill([0, 0]);
             sc.serial = 1;
         }
+        let ball = [0, 1, 2].map(|k| (xf[0][k] + xf[1][k] + xf[2][k]) / 3.0);
+        let ball_r = xf
+            .iter()
+            .map(|p| {
+                let d = [0, 1, 2].map(|k| p[k] - ball[k]);
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+            })
+            .fold(0.0f64, f64::max)
+            * GROW;
         let mut ctx = TriCtx {
             t,
             w,
             x,
             xf,
+            ball,
+            ball_r,
             vals,
             plane_slot,
             stamp: sc.serial,
@@ -686,7 +705,21 @@ impl<'a> Cut<'a> {
         for (k, cp) in cell.planes.iter().enumerate() {
             // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
             // that has the triangle strictly on one side either changes nothing or empties it.
-            let [a, b, cc, d, err] = self.cell_f64[base + k];
+            let [a, b, cc, d, err, norm] = self.cell_f64[base + k];
+            // The same decision for most planes from the triangle's ball (centre `ball`,
+            // radius `ball_r`) alone: each corner value `v[i]` below differs from the
+            // centre's by at most `norm · ball_r`, and either evaluation errs by less
+            // than `err / 4`; `3 err` also covers the rounding of this sum. So a ball
+            // wholly beyond `±err` means all three `v[i]` are.
+            let [c0, c1, c2] = ctx.ball;
+            let vc = a * c0 + b * c1 + cc * c2 + d;
+            let reach = norm * ctx.ball_r + 3.0 * err;
+            if vc + reach < 0.0 {
+                continue;
+            }
+            if vc - reach > 0.0 {
+                return Ok(false);
+            }
             let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
             if v[0] < -err && v[1] < -err && v[2] < -err {
                 continue;
