@@ -731,10 +731,23 @@ impl<'a> Cut<'a> {
             let (mut any_in, mut any_out) = (false, false);
             for &pt in pv.iter() {
                 // A corner beyond the filter's bound has the sign of its `f64` value
-                // (already oriented out of the cell); anything else is decided exactly.
+                // (already oriented out of the cell), and so has a point of a mesh edge
+                // whose two ends are beyond it on the same side (the exact value there is
+                // between the ends' exact values, both of that sign); anything else is
+                // decided exactly.
                 let s = match pt {
                     PV::Corner(i) if v[i as usize].abs() > err => {
                         if v[i as usize] > 0.0 {
+                            1
+                        } else {
+                            -1
+                        }
+                    }
+                    PV::Edge { k, .. }
+                        if (v[k as usize] > err && v[(k as usize + 1) % 3] > err)
+                            || (v[k as usize] < -err && v[(k as usize + 1) % 3] < -err) =>
+                    {
+                        if v[k as usize] > 0.0 {
                             1
                         } else {
                             -1
