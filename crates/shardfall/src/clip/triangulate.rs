@@ -100,13 +100,16 @@ fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
             if a == b {
                 return None;
             }
-            if t.get_edge_from_neighbors(a, b)
-                .is_some_and(|e| e.is_constraint_edge())
-            {
-                continue;
-            }
-            if !t.can_add_constraint(a, b) {
-                return None;
+            match t.get_edge_from_neighbors(a, b) {
+                Some(e) if e.is_constraint_edge() => continue,
+                // An edge of the triangulation: no edge crosses it, so neither does a
+                // constraint (`can_add_constraint` would walk it to find that out).
+                Some(_) => {}
+                None => {
+                    if !t.can_add_constraint(a, b) {
+                        return None;
+                    }
+                }
             }
             t.add_constraint(a, b);
             // A constraint through another vertex would be split there: not allowed.
