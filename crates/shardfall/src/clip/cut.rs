@@ -160,11 +160,12 @@ enum PV {
     Tri { p: u32, q: u32 },
 }
 
-/// What a polygon edge lies on.
+/// What a polygon edge lies on: a triangle edge, or a plane of the cell being clipped
+/// (the plane, and its index in the cell's planes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Sup {
     Edge(u8),
-    Plane(u32),
+    Plane(u32, u32),
 }
 
 pub(crate) struct Cut<'a> {
@@ -239,6 +240,7 @@ struct ClipScratch {
     plane_slot: Vec<[u32; 2]>,
     serial: u32,
     tri_points: Vec<(u32, u32)>,
+    edge_points: Vec<(u8, u32, u32)>,
 }
 
 /// A plane's exact values at a triangle's three corners, and the same as `f64` (by
@@ -266,6 +268,10 @@ struct TriCtx {
     stamp: u32,
     /// Triangle × complex edge points this triangle has made, `(edge, pool id)`.
     tri_points: Vec<(u32, u32)>,
+    /// Triangle edge × plane points this triangle has used, `(edge, plane, pool id)`
+    /// (each is on the polygons of both cells the plane divides: the second finds it
+    /// here rather than through the pool's map).
+    edge_points: Vec<(u8, u32, u32)>,
 }
 
 impl TriCtx {
@@ -544,6 +550,8 @@ impl<'a> Cut<'a> {
         let xf = x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
         let mut tri_points = std::mem::take(&mut sc.tri_points);
         tri_points.clear();
+        let mut edge_points = std::mem::take(&mut sc.edge_points);
+        edge_points.clear();
         let mut plane_slot = std::mem::take(&mut sc.plane_slot);
         if plane_slot.len() < self.cx.planes.len() {
             plane_slot.resize(self.cx.planes.len(), [0, 0]);
@@ -574,6 +582,7 @@ impl<'a> Cut<'a> {
             plane_slot,
             stamp: sc.serial,
             tri_points,
+            edge_points,
         };
         let (mut queue, mut visited) = (
             std::mem::take(&mut sc.queue),
@@ -593,14 +602,10 @@ impl<'a> Cut<'a> {
             }
             let (pv, sup) = (std::mem::take(&mut sc.pv), std::mem::take(&mut sc.sup));
             for s in &sup {
-                if let Sup::Plane(p) = *s {
-                    let flip = self.cx.cells[c as usize]
-                        .planes
-                        .iter()
-                        .find(|cp| cp.plane == p)
-                        .map(|cp| cp.flip);
+                if let Sup::Plane(p, k) = *s {
+                    let flip = self.cx.cells[c as usize].planes[k as usize].flip;
                     for &(d, fl) in &self.cx.plane_cells[p as usize] {
-                        if Some(fl) != flip && !visited.contains(&d) {
+                        if fl != flip && !visited.contains(&d) {
                             visited.push(d);
                             queue.push(d);
                         }
@@ -616,6 +621,7 @@ impl<'a> Cut<'a> {
         sc.vals = ctx.vals;
         sc.plane_slot = ctx.plane_slot;
         sc.tri_points = ctx.tri_points;
+        sc.edge_points = ctx.edge_points;
         self.scratch = Some(sc);
         Ok(())
     }
@@ -779,7 +785,7 @@ impl<'a> Cut<'a> {
                 let j = (i + 1) % n;
                 let x = || match sup[i] {
                     Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
-                    Sup::Plane(p) => PV::Tri {
+                    Sup::Plane(p, _) => PV::Tri {
                         p: p.min(cp.plane),
                         q: p.max(cp.plane),
                     },
@@ -789,7 +795,7 @@ impl<'a> Cut<'a> {
                     nsup.push(sup[i]);
                     if !inside[j] {
                         npv.push(x());
-                        nsup.push(Sup::Plane(cp.plane));
+                        nsup.push(Sup::Plane(cp.plane, k as u32));
                     }
                 } else if inside[j] {
                     npv.push(x());
@@ -811,7 +817,7 @@ impl<'a> Cut<'a> {
             for &r in &pf.splits {
                 let mut i = 0;
                 while i < pv.len() {
-                    if sup[i] == Sup::Plane(plane) {
+                    if sup[i] == Sup::Plane(plane, k as u32) {
                         let j = (i + 1) % pv.len();
                         let (a, b) = (pv[i], pv[j]);
                         if !on_plane(a, r) && !on_plane(b, r) {
@@ -824,7 +830,7 @@ impl<'a> Cut<'a> {
                                         q: plane.max(r),
                                     },
                                 );
-                                sup.insert(i + 1, Sup::Plane(plane));
+                                sup.insert(i + 1, Sup::Plane(plane, k as u32));
                                 i += 1;
                             }
                         }
@@ -883,11 +889,8 @@ impl<'a> Cut<'a> {
         // Cut segments, recorded by the face's front cell.
         let cell = &self.cx.cells[c as usize];
         for i in 0..pv.len() {
-            let Sup::Plane(p) = sup[i] else { continue };
-            let Some(k) = cell.planes.iter().position(|cp| cp.plane == p) else {
-                continue;
-            };
-            let pf = &cell.plane_faces[k];
+            let Sup::Plane(_, k) = sup[i] else { continue };
+            let pf = &cell.plane_faces[k as usize];
             let face = if pf.faces.len() == 1 {
                 pf.faces[0].0
             } else {
@@ -940,9 +943,17 @@ impl<'a> Cut<'a> {
                 let pf = ctx.vals(cx, plane).f;
                 let t_local = pf[i] / (pf[i] - pf[j]);
                 let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0));
+                if let Some(&(_, _, id)) = ctx
+                    .edge_points
+                    .iter()
+                    .find(|&&(e, p, _)| e == k && p == plane)
+                {
+                    return Ok((id, attr));
+                }
                 let (a, b) = (ctx.w[i], ctx.w[j]);
                 let key = Key::Edge(a.min(b), a.max(b), plane);
                 if let Some(id) = self.pool.get(key) {
+                    ctx.edge_points.push((k, plane, id));
                     return Ok((id, attr));
                 }
                 let (lo, hi, plo, phi) = if a < b {
@@ -955,7 +966,9 @@ impl<'a> Cut<'a> {
                     self.topo.welded_positions[lo as usize],
                     self.topo.welded_positions[hi as usize],
                 );
-                Ok((self.pool.insert(key, pa + (pb - pa) * t), attr))
+                let id = self.pool.insert(key, pa + (pb - pa) * t);
+                ctx.edge_points.push((k, plane, id));
+                Ok((id, attr))
             }
             PV::Tri { p, q } => {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
