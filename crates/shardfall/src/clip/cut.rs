@@ -436,17 +436,31 @@ impl<'a> Cut<'a> {
                     continue;
                 }
                 let x = &self.grid[v as usize];
-                if anchor != u32::MAX && cells[anchor as usize] == current {
-                    let y = &self.grid[anchor as usize];
+                // The anchor, then the triangle's other located corners (each in its own
+                // cell).
+                let mut placed = false;
+                for u in std::iter::once(anchor).chain(tri.iter().copied()) {
+                    if u == u32::MAX || u == v || cells[u as usize] == u32::MAX {
+                        continue;
+                    }
+                    if u == anchor && cells[u as usize] != current {
+                        continue;
+                    }
+                    let y = &self.grid[u as usize];
                     let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
                     let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
-                    let left = room[anchor as usize] - dist;
+                    let left = room[u as usize] - dist;
                     if left > 0.0 {
+                        current = cells[u as usize];
                         cells[v as usize] = current;
                         room[v as usize] = left * SHRINK;
                         anchor = v;
-                        continue;
+                        placed = true;
+                        break;
                     }
+                }
+                if placed {
+                    continue;
                 }
                 let (c, r) = self.locate(x, current)?;
                 current = c;
