@@ -57,6 +57,9 @@ impl Placement {
     }
 
     /// World → pattern frame.
+    // Inline: the fracture snaps every mesh vertex through it, and inlined the rotation's
+    // per-placement terms are computed once (the same operations, so the same bits).
+    #[inline]
     #[must_use]
     pub fn to_pattern(&self, w: DVec3) -> DVec3 {
         (self.rotation.inverse() * (w - self.translation)) / self.scale
