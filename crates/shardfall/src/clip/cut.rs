@@ -275,22 +275,33 @@ struct TriCtx {
 }
 
 impl TriCtx {
-    #[inline]
-    fn vals(&mut self, cx: &Complex, plane: u32) -> PlaneVals {
+    /// The index in `vals` of `plane`'s values, computed on first use.
+    #[inline(always)]
+    fn slot(&mut self, cx: &Complex, plane: u32) -> usize {
         let [seen, i] = self.plane_slot[plane as usize];
         if seen == self.stamp {
-            return self.vals[i as usize];
+            return i as usize;
         }
+        self.add_vals(cx, plane)
+    }
+
+    #[inline(never)]
+    fn add_vals(&mut self, cx: &Complex, plane: u32) -> usize {
         let pl = &cx.planes[plane as usize];
         let v = [
             pl.eval(&self.x[0]),
             pl.eval(&self.x[1]),
             pl.eval(&self.x[2]),
         ];
-        let pv = PlaneVals { v, f: f3(&v) };
-        self.plane_slot[plane as usize] = [self.stamp, self.vals.len() as u32];
-        self.vals.push(pv);
-        pv
+        let i = self.vals.len();
+        self.plane_slot[plane as usize] = [self.stamp, i as u32];
+        self.vals.push(PlaneVals { v, f: f3(&v) });
+        i
+    }
+
+    fn vals(&mut self, cx: &Complex, plane: u32) -> PlaneVals {
+        let i = self.slot(cx, plane);
+        self.vals[i]
     }
 }
 
@@ -643,12 +654,13 @@ impl<'a> Cut<'a> {
     /// Sign of plane `s` (global orientation) at a polygon vertex.
     fn sign(&self, ctx: &mut TriCtx, v: PV, s: u32) -> Result<i8, FractureError> {
         let cx = self.cx;
-        let sv = ctx.vals(cx, s);
+        let si = ctx.slot(cx, s);
         let ps = &cx.planes[s as usize];
         Ok(match v {
-            PV::Corner(i) => sign_vertex(sv.v[i as usize], ps),
+            PV::Corner(i) => sign_vertex(ctx.vals[si].v[i as usize], ps),
             PV::Edge { k, plane } => {
-                let pv = ctx.vals(cx, plane);
+                let pi = ctx.slot(cx, plane);
+                let (pv, sv) = (&ctx.vals[pi], &ctx.vals[si]);
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
                 sign_edge_point_f(
                     pv.v[i],
@@ -661,7 +673,8 @@ impl<'a> Cut<'a> {
                 )
             }
             PV::Tri { p, q } => {
-                let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
+                let (pi, qi) = (ctx.slot(cx, p), ctx.slot(cx, q));
+                let (pv, qv, sv) = (&ctx.vals[pi], &ctx.vals[qi], &ctx.vals[si]);
                 let den = sign_det_pq1(&pv.v, &qv.v);
                 if den == 0 {
                     return Ok(1);
