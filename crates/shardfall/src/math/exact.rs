@@ -93,10 +93,20 @@ fn gcd_u128(mut a: u128, mut b: u128) -> u128 {
 /// `v as f64`, correctly rounded like the cast, but through the one-instruction `i64`
 /// conversion when `v` fits (plane values of real meshes do); the `i128` cast is a library
 /// call several times slower.
+///
+/// Below 2^106 in magnitude (plane values of large meshes), `v = a·2^53 + b` with
+/// `0 <= b < 2^53` and `|a| <= 2^53`: both terms are exact doubles, so their one rounded
+/// sum is `v` correctly rounded, to nearest with ties to even, as the cast rounds.
 #[inline]
 pub(crate) fn to_f64(v: i128) -> f64 {
     match i64::try_from(v) {
         Ok(s) => s as f64,
+        Err(_) if (v >> 106) == 0 || (v >> 106) == -1 => {
+            const TWO_53: f64 = 9_007_199_254_740_992.0;
+            let a = (v >> 53) as i64;
+            let b = (v & ((1i128 << 53) - 1)) as i64;
+            a as f64 * TWO_53 + b as f64
+        }
         Err(_) => v as f64,
     }
 }
@@ -477,6 +487,36 @@ mod tests {
             den
         )
         .is_err());
+    }
+
+    #[test]
+    fn to_f64_rounds_as_the_cast() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for shift in 0..=60 {
+            for _ in 0..2000 {
+                let v = ((i128::from(next()) << 64) | i128::from(next())) >> shift;
+                assert_eq!(to_f64(v).to_bits(), (v as f64).to_bits(), "{v}");
+            }
+        }
+        // Ties and the ends of the split range.
+        for v in [
+            (1i128 << 106) - 1,
+            -(1i128 << 106),
+            (1i128 << 64) + (1 << 11),
+            (1i128 << 64) + (3 << 11),
+            -((1i128 << 64) + (1 << 11)),
+            (1i128 << 105) + (1 << 52),
+            i128::from(i64::MAX) + 1,
+            i128::from(i64::MIN) - 1,
+        ] {
+            assert_eq!(to_f64(v).to_bits(), (v as f64).to_bits(), "{v}");
+        }
     }
 
     #[test]
