@@ -74,6 +74,7 @@ struct CapCtx {
     directed: Vec<(u32, u32)>,
     on: Vec<(f64, u32, i32)>,
     local: FxMap<u32, u32>,
+    chain: ChainScratch,
 }
 
 impl Cut<'_> {
@@ -121,6 +122,7 @@ impl Cut<'_> {
             directed: Vec::new(),
             on: Vec::new(),
             local: FxMap::default(),
+            chain: ChainScratch::default(),
         };
         // (face, comp) pairs, sorted and deduplicated below.
         let mut needed: Vec<(u32, u32)> = Vec::new();
@@ -250,7 +252,7 @@ impl Cut<'_> {
         let loops = if directed.is_empty() {
             None
         } else {
-            Some(chain_loops(&directed))
+            Some(chain_loops(&directed, &mut ctx.chain))
         };
         ctx.directed = directed;
         ctx.on = on;
@@ -324,6 +326,16 @@ enum CapOutcome {
     Inconsistent,
 }
 
+/// Buffers of [`chain_loops`], kept between caps.
+#[derive(Default)]
+struct ChainScratch {
+    by_from: Vec<u64>,
+    to: Vec<u32>,
+    cursor: Vec<u32>,
+    used: Vec<bool>,
+    lp: Vec<u32>,
+}
+
 /// Splits a balanced set of directed edges into closed loops. `None` when some vertex has
 /// more edges out than in (the boundary is not a cycle).
 ///
@@ -331,25 +343,38 @@ enum CapOutcome {
 /// found through a list sorted by `(origin, number)`; since loops start at the lowest
 /// unused edge and every step takes the lowest unused edge of its origin, each origin's
 /// edges are used in that order, so a cursor per origin finds the next one.
-fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
+fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<Vec<Vec<u32>>> {
     let n = edges.len();
-    let mut by_from: Vec<u64> = edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| (u64::from(e.0) << 32) | i as u64)
-        .collect();
+    let ChainScratch {
+        by_from,
+        to,
+        cursor,
+        used,
+        lp,
+    } = sc;
+    by_from.clear();
+    by_from.extend(
+        edges
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (u64::from(e.0) << 32) | i as u64),
+    );
     by_from.sort_unstable();
+    let by_from = &by_from[..];
     let origin = |k: u64| (k >> 32) as u32;
     // Balanced: the origins and the ends are the same multiset.
-    let mut to: Vec<u32> = edges.iter().map(|e| e.1).collect();
+    to.clear();
+    to.extend(edges.iter().map(|e| e.1));
     to.sort_unstable();
     if by_from.iter().map(|&k| origin(k)).ne(to.iter().copied()) {
         return None;
     }
     // `cursor[r]`, for `r` the first position of an origin's run: its first unused edge.
-    let mut cursor: Vec<u32> = (0..n as u32).collect();
+    cursor.clear();
+    cursor.extend(0..n as u32);
     let run_of = |v: u32| by_from.partition_point(|&k| origin(k) < v);
-    let mut used = vec![false; n];
+    used.clear();
+    used.resize(n, false);
     let mut loops = Vec::new();
     for start in 0..n {
         if used[start] {
@@ -357,8 +382,7 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
         }
         // The lowest unused edge: first unused of its origin's run.
         cursor[run_of(edges[start].0)] += 1;
-        // At most every edge not yet used (a capacity hint: no regrowth).
-        let mut lp = Vec::with_capacity(n - start);
+        lp.clear();
         let mut e = start;
         loop {
             used[e] = true;
@@ -377,7 +401,7 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
             }
         }
         if lp.len() >= 3 {
-            loops.push(lp);
+            loops.push(lp.clone());
         }
         // A back-and-forth pair encloses nothing.
     }
