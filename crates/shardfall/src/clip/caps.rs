@@ -73,7 +73,14 @@ struct CapCtx {
     path: Vec<(u32, i32)>,
     directed: Vec<(u32, u32)>,
     on: Vec<(f64, u32, i32)>,
-    local: FxMap<u32, u32>,
+    /// `[stamp, local index]` per pool vertex: a cap's vertices numbered by first use
+    /// (one stamp per cap; the pool grows while caps are made, so this does too).
+    local: Vec<[u32; 2]>,
+    serial: u32,
+    verts: Vec<u32>,
+    pts: Vec<DVec2>,
+    /// A cap's loops in local indices (the first ones; their storage is kept).
+    idx_loops: Vec<Vec<u32>>,
     chain: ChainScratch,
 }
 
@@ -121,7 +128,11 @@ impl Cut<'_> {
             path: Vec::new(),
             directed: Vec::new(),
             on: Vec::new(),
-            local: FxMap::default(),
+            local: Vec::new(),
+            serial: 0,
+            verts: Vec::new(),
+            pts: Vec::new(),
+            idx_loops: Vec::new(),
             chain: ChainScratch::default(),
         };
         // (face, comp) pairs, sorted and deduplicated below.
@@ -274,40 +285,55 @@ impl Cut<'_> {
         }
         let (ax, ay) = plane_axes(normal);
         let n_edges = ctx.directed.len();
-        let mut verts: Vec<u32> = Vec::with_capacity(n_edges);
+        let verts = &mut ctx.verts;
+        verts.clear();
         let local = &mut ctx.local;
-        local.clear();
-        let mut idx_loops = Vec::with_capacity(loops.len());
-        for lp in &loops {
-            let mut il = Vec::with_capacity(lp.len());
+        if local.len() < self.pool.pos.len() {
+            local.resize(self.pool.pos.len(), [0, 0]);
+        }
+        // Stamp 0 is never handed out: new entries are never valid.
+        ctx.serial = ctx.serial.wrapping_add(1);
+        if ctx.serial == 0 {
+            local.fill([0, 0]);
+            ctx.serial = 1;
+        }
+        let stamp = ctx.serial;
+        if ctx.idx_loops.len() < loops.len() {
+            ctx.idx_loops.resize_with(loops.len(), Vec::new);
+        }
+        for (lp, il) in loops.iter().zip(ctx.idx_loops.iter_mut()) {
+            il.clear();
             for &p in lp {
-                let i = *local.entry(p).or_insert_with(|| {
+                let [seen, i] = local[p as usize];
+                let i = if seen == stamp {
+                    i
+                } else {
+                    let i = verts.len() as u32;
+                    local[p as usize] = [stamp, i];
                     verts.push(p);
-                    (verts.len() - 1) as u32
-                });
+                    i
+                };
                 il.push(i);
             }
-            idx_loops.push(il);
         }
+        let idx_loops = &ctx.idx_loops[..loops.len()];
         let origin = verts
             .iter()
             .map(|&p| self.pool.pos[p as usize])
             .sum::<DVec3>()
             / verts.len() as f64;
-        let pts: Vec<DVec2> = verts
-            .iter()
-            .map(|&p| {
-                let d = self.pool.pos[p as usize] - origin;
-                DVec2::new(d.dot(ax), d.dot(ay))
-            })
-            .collect();
+        let pts = &mut ctx.pts;
+        pts.clear();
+        pts.extend(verts.iter().map(|&p| {
+            let d = self.pool.pos[p as usize] - origin;
+            DVec2::new(d.dot(ax), d.dot(ay))
+        }));
         // A polygon of n corners has n − 2 triangles, each hole bridged two more.
         let mut tris = Vec::with_capacity(n_edges + 2 * idx_loops.len());
-        let fell_back = triangulate(&pts, &idx_loops, &mut tris);
-        let tris = tris
-            .into_iter()
-            .map(|t| t.map(|i| verts[i as usize]))
-            .collect();
+        let fell_back = triangulate(pts, idx_loops, &mut tris);
+        for t in &mut tris {
+            *t = t.map(|i| verts[i as usize]);
+        }
         Ok(CapOutcome::Cap(
             Cap {
                 face: f,
