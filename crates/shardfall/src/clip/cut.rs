@@ -735,21 +735,29 @@ impl<'a> Cut<'a> {
     ) -> Result<bool, FractureError> {
         let cell = &self.cx.cells[c as usize];
         let base = self.cell_off[c as usize] as usize;
-        for (k, cp) in cell.planes.iter().enumerate() {
-            // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
-            // that has the triangle strictly on one side either changes nothing or empties it.
-            let [a, b, cc, d, err, norm] = self.cell_f64[base + k];
-            // The same decision for most planes from the triangle's ball (centre `ball`,
-            // radius `ball_r`) alone: each corner value `v[i]` below differs from the
-            // centre's by at most `norm · ball_r`, and either evaluation errs by less
-            // than `err / 4`; `3 err` also covers the rounding of this sum. So a ball
-            // wholly beyond `±err` means all three `v[i]` are.
-            let [c0, c1, c2] = ctx.ball;
+        let planes = &self.cell_f64[base..base + cell.planes.len()];
+        // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
+        // that has the triangle strictly on one side either changes nothing or empties it.
+        //
+        // The same decision for most planes from the triangle's ball (centre `ball`,
+        // radius `ball_r`) alone: each corner value `v[i]` below differs from the
+        // centre's by at most `norm · ball_r`, and either evaluation errs by less than
+        // `err / 4`; `3 err` also covers the rounding of this sum. So a ball wholly beyond
+        // `±err` means all three `v[i]` are. Planes with the ball wholly inside (most)
+        // change nothing: they are passed over in a tight loop.
+        let [c0, c1, c2] = ctx.ball;
+        let r = ctx.ball_r;
+        let mut next = 0;
+        while let Some(skipped) = planes[next..].iter().position(|&[a, b, cc, d, err, norm]| {
+            let ball_inside = a * c0 + b * c1 + cc * c2 + d + (norm * r + 3.0 * err) < 0.0;
+            !ball_inside
+        }) {
+            let k = next + skipped;
+            next = k + 1;
+            let cp = &cell.planes[k];
+            let [a, b, cc, d, err, norm] = planes[k];
             let vc = a * c0 + b * c1 + cc * c2 + d;
-            let reach = norm * ctx.ball_r + 3.0 * err;
-            if vc + reach < 0.0 {
-                continue;
-            }
+            let reach = norm * r + 3.0 * err;
             if vc - reach > 0.0 {
                 return Ok(false);
             }
