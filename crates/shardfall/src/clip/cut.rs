@@ -499,10 +499,35 @@ impl<'a> Cut<'a> {
         let limit = 4 * cx.cells.len() + 16;
         let xf = [x[0] as f64, x[1] as f64, x[2] as f64];
         'walk: for _ in 0..limit {
+            let cell_planes = &cx.cells[c as usize].planes;
             let base = self.cell_off[c as usize] as usize;
+            let planes = &self.cell_f64[base..base + cell_planes.len()];
+            let inv_norm = &self.cell_inv_norm[base..base + cell_planes.len()];
             let mut room = f64::INFINITY;
-            for (k, cp) in cx.cells[c as usize].planes.iter().enumerate() {
-                let [a, b, cc, d, err, _] = self.cell_f64[base + k];
+            let mut next = 0;
+            loop {
+                // Planes with `x` clearly inside (most), in a tight loop.
+                while let (Some(&[a, b, cc, d, err, _]), Some(&inv)) =
+                    (planes.get(next), inv_norm.get(next))
+                {
+                    let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
+                    if v < -err {
+                        // The exact value is below `v + err` < 0: at least this far away.
+                        let r = (-v - err) * inv;
+                        if r < room {
+                            room = r;
+                        }
+                        next += 1;
+                    } else {
+                        break;
+                    }
+                }
+                let k = next;
+                let Some(cp) = cell_planes.get(k) else {
+                    break;
+                };
+                next += 1;
+                let [a, b, cc, d, err, _] = planes[k];
                 let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
                 let s = if v > err {
                     1
