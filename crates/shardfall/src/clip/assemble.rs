@@ -305,6 +305,9 @@ impl Cut<'_> {
             pieces: 0,
         };
         sc.uf.clear();
+        // Out of the scratch while the surface is built, so that the compiler sees the
+        // vertex pushes cannot move it (no reload per corner).
+        let mut orig_ids = std::mem::take(&mut sc.orig);
         for &si in surf_ids {
             let t = &self.surf[si as usize];
             let v = t.v;
@@ -314,24 +317,25 @@ impl Cut<'_> {
                 let orig = src.indices[t.source as usize];
                 for k in 0..3 {
                     let o = orig[k] as usize;
-                    let [seen, idx] = sc.orig[o];
+                    let [seen, idx] = orig_ids[o];
                     tri[k] = if seen == stamp {
                         idx
                     } else {
                         let normal = src_normals.map(|n| n[o].normalize_or(Vec3::Y));
                         let uv = src_uvs.map_or(Vec2::ZERO, |u| u[o]);
                         let id = g.vertex(sc, v[k], self.pool.pos[v[k] as usize], normal, uv);
-                        sc.orig[o] = [stamp, id];
+                        orig_ids[o] = [stamp, id];
                         id
                     };
                 }
             } else {
-                tri = self.clipped_corners(&mut g, sc, t);
+                tri = self.clipped_corners(&mut g, sc, &mut orig_ids, t);
             }
             g.indices.push(tri);
             g.surfaces.push(src.surfaces[t.source as usize]);
             g.join(&mut sc.uf, tri);
         }
+        sc.orig = orig_ids;
         let uv_scale = self.options.uv_scale;
         for &(_, c, rev) in sides {
             let cap = &caps[c as usize];
@@ -365,6 +369,7 @@ impl Cut<'_> {
         &self,
         g: &mut GroupMesh,
         sc: &mut Scratch,
+        orig_ids: &mut [[u32; 2]],
         t: &super::cut::SurfTri,
     ) -> [u32; 3] {
         let src = self.mesh;
@@ -378,14 +383,14 @@ impl Cut<'_> {
                 // An original corner: its own output vertex, keyed by the input vertex
                 // (which fixes the pool vertex too).
                 let o = o as usize;
-                let [seen, idx] = sc.orig[o];
+                let [seen, idx] = orig_ids[o];
                 tri[k] = if seen == stamp {
                     idx
                 } else {
                     let normal = g.has_normals.then(|| interp_normal(src, attr));
                     let uv = interp_uv(src, attr);
                     let id = g.vertex(sc, pool, self.pool.pos[pool as usize], normal, uv);
-                    sc.orig[o] = [stamp, id];
+                    orig_ids[o] = [stamp, id];
                     id
                 };
                 continue;
