@@ -73,7 +73,15 @@ struct CapCtx {
     path: Vec<(u32, i32)>,
     directed: Vec<(u32, u32)>,
     on: Vec<(f64, u32, i32)>,
-    local: FxMap<u32, u32>,
+    /// `[stamp, local index]` per pool vertex: a cap's vertices numbered by first use
+    /// (one stamp per cap; the pool grows while caps are made, so this does too).
+    local: Vec<[u32; 2]>,
+    serial: u32,
+    verts: Vec<u32>,
+    pts: Vec<DVec2>,
+    /// A cap's loops in local indices (the first ones; their storage is kept).
+    idx_loops: Vec<Vec<u32>>,
+    chain: ChainScratch,
 }
 
 impl Cut<'_> {
@@ -120,7 +128,12 @@ impl Cut<'_> {
             path: Vec::new(),
             directed: Vec::new(),
             on: Vec::new(),
-            local: FxMap::default(),
+            local: Vec::new(),
+            serial: 0,
+            verts: Vec::new(),
+            pts: Vec::new(),
+            idx_loops: Vec::new(),
+            chain: ChainScratch::default(),
         };
         // (face, comp) pairs, sorted and deduplicated below.
         let mut needed: Vec<(u32, u32)> = Vec::new();
@@ -250,7 +263,7 @@ impl Cut<'_> {
         let loops = if directed.is_empty() {
             None
         } else {
-            Some(chain_loops(&directed))
+            Some(chain_loops(&directed, &mut ctx.chain))
         };
         ctx.directed = directed;
         ctx.on = on;
@@ -272,40 +285,55 @@ impl Cut<'_> {
         }
         let (ax, ay) = plane_axes(normal);
         let n_edges = ctx.directed.len();
-        let mut verts: Vec<u32> = Vec::with_capacity(n_edges);
+        let verts = &mut ctx.verts;
+        verts.clear();
         let local = &mut ctx.local;
-        local.clear();
-        let mut idx_loops = Vec::with_capacity(loops.len());
-        for lp in &loops {
-            let mut il = Vec::with_capacity(lp.len());
+        if local.len() < self.pool.pos.len() {
+            local.resize(self.pool.pos.len(), [0, 0]);
+        }
+        // Stamp 0 is never handed out: new entries are never valid.
+        ctx.serial = ctx.serial.wrapping_add(1);
+        if ctx.serial == 0 {
+            local.fill([0, 0]);
+            ctx.serial = 1;
+        }
+        let stamp = ctx.serial;
+        if ctx.idx_loops.len() < loops.len() {
+            ctx.idx_loops.resize_with(loops.len(), Vec::new);
+        }
+        for (lp, il) in loops.iter().zip(ctx.idx_loops.iter_mut()) {
+            il.clear();
             for &p in lp {
-                let i = *local.entry(p).or_insert_with(|| {
+                let [seen, i] = local[p as usize];
+                let i = if seen == stamp {
+                    i
+                } else {
+                    let i = verts.len() as u32;
+                    local[p as usize] = [stamp, i];
                     verts.push(p);
-                    (verts.len() - 1) as u32
-                });
+                    i
+                };
                 il.push(i);
             }
-            idx_loops.push(il);
         }
+        let idx_loops = &ctx.idx_loops[..loops.len()];
         let origin = verts
             .iter()
             .map(|&p| self.pool.pos[p as usize])
             .sum::<DVec3>()
             / verts.len() as f64;
-        let pts: Vec<DVec2> = verts
-            .iter()
-            .map(|&p| {
-                let d = self.pool.pos[p as usize] - origin;
-                DVec2::new(d.dot(ax), d.dot(ay))
-            })
-            .collect();
+        let pts = &mut ctx.pts;
+        pts.clear();
+        pts.extend(verts.iter().map(|&p| {
+            let d = self.pool.pos[p as usize] - origin;
+            DVec2::new(d.dot(ax), d.dot(ay))
+        }));
         // A polygon of n corners has n − 2 triangles, each hole bridged two more.
         let mut tris = Vec::with_capacity(n_edges + 2 * idx_loops.len());
-        let fell_back = triangulate(&pts, &idx_loops, &mut tris);
-        let tris = tris
-            .into_iter()
-            .map(|t| t.map(|i| verts[i as usize]))
-            .collect();
+        let fell_back = triangulate(pts, idx_loops, &mut tris);
+        for t in &mut tris {
+            *t = t.map(|i| verts[i as usize]);
+        }
         Ok(CapOutcome::Cap(
             Cap {
                 face: f,
@@ -324,6 +352,16 @@ enum CapOutcome {
     Inconsistent,
 }
 
+/// Buffers of [`chain_loops`], kept between caps.
+#[derive(Default)]
+struct ChainScratch {
+    by_from: Vec<u64>,
+    to: Vec<u32>,
+    cursor: Vec<u32>,
+    used: Vec<bool>,
+    lp: Vec<u32>,
+}
+
 /// Splits a balanced set of directed edges into closed loops. `None` when some vertex has
 /// more edges out than in (the boundary is not a cycle).
 ///
@@ -331,25 +369,38 @@ enum CapOutcome {
 /// found through a list sorted by `(origin, number)`; since loops start at the lowest
 /// unused edge and every step takes the lowest unused edge of its origin, each origin's
 /// edges are used in that order, so a cursor per origin finds the next one.
-fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
+fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<Vec<Vec<u32>>> {
     let n = edges.len();
-    let mut by_from: Vec<u64> = edges
-        .iter()
-        .enumerate()
-        .map(|(i, e)| (u64::from(e.0) << 32) | i as u64)
-        .collect();
+    let ChainScratch {
+        by_from,
+        to,
+        cursor,
+        used,
+        lp,
+    } = sc;
+    by_from.clear();
+    by_from.extend(
+        edges
+            .iter()
+            .enumerate()
+            .map(|(i, e)| (u64::from(e.0) << 32) | i as u64),
+    );
     by_from.sort_unstable();
+    let by_from = &by_from[..];
     let origin = |k: u64| (k >> 32) as u32;
     // Balanced: the origins and the ends are the same multiset.
-    let mut to: Vec<u32> = edges.iter().map(|e| e.1).collect();
+    to.clear();
+    to.extend(edges.iter().map(|e| e.1));
     to.sort_unstable();
     if by_from.iter().map(|&k| origin(k)).ne(to.iter().copied()) {
         return None;
     }
     // `cursor[r]`, for `r` the first position of an origin's run: its first unused edge.
-    let mut cursor: Vec<u32> = (0..n as u32).collect();
+    cursor.clear();
+    cursor.extend(0..n as u32);
     let run_of = |v: u32| by_from.partition_point(|&k| origin(k) < v);
-    let mut used = vec![false; n];
+    used.clear();
+    used.resize(n, false);
     let mut loops = Vec::new();
     for start in 0..n {
         if used[start] {
@@ -357,8 +408,7 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
         }
         // The lowest unused edge: first unused of its origin's run.
         cursor[run_of(edges[start].0)] += 1;
-        // At most every edge not yet used (a capacity hint: no regrowth).
-        let mut lp = Vec::with_capacity(n - start);
+        lp.clear();
         let mut e = start;
         loop {
             used[e] = true;
@@ -377,7 +427,7 @@ fn chain_loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
             }
         }
         if lp.len() >= 3 {
-            loops.push(lp);
+            loops.push(lp.clone());
         }
         // A back-and-forth pair encloses nothing.
     }

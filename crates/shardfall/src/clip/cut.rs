@@ -10,7 +10,7 @@ use super::complex::{Complex, GRID};
 use super::FractureError;
 use super::FractureOptions;
 use crate::math::exact::{
-    sign_det_pq1, sign_edge_point, sign_tri_point, sign_vertex, to_f64, tri_point_barycentric,
+    f3, sign_det_pq1, sign_edge_point_f, sign_tri_point_f, sign_vertex, tri_point_barycentric_f,
     Coord, IPlane,
 };
 use crate::mesh::{Mesh, Topology};
@@ -160,11 +160,12 @@ enum PV {
     Tri { p: u32, q: u32 },
 }
 
-/// What a polygon edge lies on.
+/// What a polygon edge lies on: a triangle edge, or a plane of the cell being clipped
+/// (the plane, and its index in the cell's planes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Sup {
     Edge(u8),
-    Plane(u32),
+    Plane(u32, u32),
 }
 
 pub(crate) struct Cut<'a> {
@@ -192,7 +193,10 @@ pub(crate) struct Cut<'a> {
     /// Every cell's planes (`cx.cells[c].planes[k]` at `cell_off[c] + k`) as `f64`
     /// `[n, d, err]`, oriented out of the cell, where `err` bounds the rounding error of
     /// `n·x + d` in `f64` at any mesh vertex: a value beyond `±err` has the exact sign.
-    cell_f64: Vec<[f64; 5]>,
+    ///
+    /// Each entry also holds, sixth, `|n|` rounded up by a margin (for bounding a plane's
+    /// values over a ball).
+    cell_f64: Vec<[f64; 6]>,
     /// Per entry of `cell_f64`: `1 / |n|`, rounded down by a margin, to turn plane values
     /// into distances that are never overestimated.
     cell_inv_norm: Vec<f64>,
@@ -230,8 +234,21 @@ struct ClipScratch {
     visited: Vec<u32>,
     ears: Vec<[usize; 3]>,
     ear_idx: Vec<usize>,
-    vals: Vec<(u32, [i128; 3])>,
+    vals: Vec<PlaneVals>,
+    /// Per plane of the complex: `[stamp, index into vals]`, valid for the triangle whose
+    /// stamp it holds.
+    plane_slot: Vec<[u32; 2]>,
+    serial: u32,
     tri_points: Vec<(u32, u32)>,
+    edge_points: Vec<(u8, u32, u32)>,
+}
+
+/// A plane's exact values at a triangle's three corners, and the same as `f64` (by
+/// [`crate::math::exact::to_f64`], converted once for every predicate that filters with them).
+#[derive(Clone, Copy)]
+struct PlaneVals {
+    v: [i128; 3],
+    f: [f64; 3],
 }
 
 /// Per-triangle scratch: plane values at the three corners.
@@ -241,24 +258,50 @@ struct TriCtx {
     x: [Coord; 3],
     /// `x` as `f64` (exact: grid coordinates are below 2^53).
     xf: [[f64; 3]; 3],
-    vals: Vec<(u32, [i128; 3])>,
+    /// A ball holding the three corners: centre (their mean in `f64`) and radius (the
+    /// largest distance to a corner, rounded up by a margin).
+    ball: [f64; 3],
+    ball_r: f64,
+    vals: Vec<PlaneVals>,
+    /// `[stamp, index into vals]` per plane (see [`ClipScratch::plane_slot`]).
+    plane_slot: Vec<[u32; 2]>,
+    stamp: u32,
     /// Triangle × complex edge points this triangle has made, `(edge, pool id)`.
     tri_points: Vec<(u32, u32)>,
+    /// Triangle edge × plane points this triangle has used, `(edge, plane, pool id)`
+    /// (each is on the polygons of both cells the plane divides: the second finds it
+    /// here rather than through the pool's map).
+    edge_points: Vec<(u8, u32, u32)>,
 }
 
 impl TriCtx {
-    fn vals(&mut self, cx: &Complex, plane: u32) -> [i128; 3] {
-        if let Some((_, v)) = self.vals.iter().find(|(p, _)| *p == plane) {
-            return *v;
+    /// The index in `vals` of `plane`'s values, computed on first use.
+    #[inline(always)]
+    fn slot(&mut self, cx: &Complex, plane: u32) -> usize {
+        let [seen, i] = self.plane_slot[plane as usize];
+        if seen == self.stamp {
+            return i as usize;
         }
+        self.add_vals(cx, plane)
+    }
+
+    #[inline(never)]
+    fn add_vals(&mut self, cx: &Complex, plane: u32) -> usize {
         let pl = &cx.planes[plane as usize];
         let v = [
             pl.eval(&self.x[0]),
             pl.eval(&self.x[1]),
             pl.eval(&self.x[2]),
         ];
-        self.vals.push((plane, v));
-        v
+        let i = self.vals.len();
+        self.plane_slot[plane as usize] = [self.stamp, i as u32];
+        self.vals.push(PlaneVals { v, f: f3(&v) });
+        i
+    }
+
+    fn vals(&mut self, cx: &Complex, plane: u32) -> PlaneVals {
+        let i = self.slot(cx, plane);
+        self.vals[i]
     }
 }
 
@@ -292,7 +335,8 @@ impl<'a> Cut<'a> {
                 // 16 ε of the largest term sum: twice the per-point bound the exact fallback
                 // is otherwise guarded by (evaluation of four terms errs by < 3 ε of it).
                 let err = ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON;
-                cell_f64.push([s * a, s * b, s * c, s * d, err]);
+                let norm = (a * a + b * b + c * c).sqrt();
+                cell_f64.push([s * a, s * b, s * c, s * d, err, norm * GROW]);
                 cell_inv_norm.push(SHRINK / (a * a + b * b + c * c).sqrt());
             }
         }
@@ -403,17 +447,31 @@ impl<'a> Cut<'a> {
                     continue;
                 }
                 let x = &self.grid[v as usize];
-                if anchor != u32::MAX && cells[anchor as usize] == current {
-                    let y = &self.grid[anchor as usize];
+                // The anchor, then the triangle's other located corners (each in its own
+                // cell).
+                let mut placed = false;
+                for u in std::iter::once(anchor).chain(tri.iter().copied()) {
+                    if u == u32::MAX || u == v || cells[u as usize] == u32::MAX {
+                        continue;
+                    }
+                    if u == anchor && cells[u as usize] != current {
+                        continue;
+                    }
+                    let y = &self.grid[u as usize];
                     let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
                     let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
-                    let left = room[anchor as usize] - dist;
+                    let left = room[u as usize] - dist;
                     if left > 0.0 {
+                        current = cells[u as usize];
                         cells[v as usize] = current;
                         room[v as usize] = left * SHRINK;
                         anchor = v;
-                        continue;
+                        placed = true;
+                        break;
                     }
+                }
+                if placed {
+                    continue;
                 }
                 let (c, r) = self.locate(x, current)?;
                 current = c;
@@ -441,10 +499,35 @@ impl<'a> Cut<'a> {
         let limit = 4 * cx.cells.len() + 16;
         let xf = [x[0] as f64, x[1] as f64, x[2] as f64];
         'walk: for _ in 0..limit {
+            let cell_planes = &cx.cells[c as usize].planes;
             let base = self.cell_off[c as usize] as usize;
+            let planes = &self.cell_f64[base..base + cell_planes.len()];
+            let inv_norm = &self.cell_inv_norm[base..base + cell_planes.len()];
             let mut room = f64::INFINITY;
-            for (k, cp) in cx.cells[c as usize].planes.iter().enumerate() {
-                let [a, b, cc, d, err] = self.cell_f64[base + k];
+            let mut next = 0;
+            loop {
+                // Planes with `x` clearly inside (most), in a tight loop.
+                while let (Some(&[a, b, cc, d, err, _]), Some(&inv)) =
+                    (planes.get(next), inv_norm.get(next))
+                {
+                    let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
+                    if v < -err {
+                        // The exact value is below `v + err` < 0: at least this far away.
+                        let r = (-v - err) * inv;
+                        if r < room {
+                            room = r;
+                        }
+                        next += 1;
+                    } else {
+                        break;
+                    }
+                }
+                let k = next;
+                let Some(cp) = cell_planes.get(k) else {
+                    break;
+                };
+                next += 1;
+                let [a, b, cc, d, err, _] = planes[k];
                 let v = a * xf[0] + b * xf[1] + cc * xf[2] + d;
                 let s = if v > err {
                     1
@@ -517,13 +600,39 @@ impl<'a> Cut<'a> {
         let xf = x.map(|x| [x[0] as f64, x[1] as f64, x[2] as f64]);
         let mut tri_points = std::mem::take(&mut sc.tri_points);
         tri_points.clear();
+        let mut edge_points = std::mem::take(&mut sc.edge_points);
+        edge_points.clear();
+        let mut plane_slot = std::mem::take(&mut sc.plane_slot);
+        if plane_slot.len() < self.cx.planes.len() {
+            plane_slot.resize(self.cx.planes.len(), [0, 0]);
+        }
+        // Stamp 0 is never handed out: new entries are never valid.
+        sc.serial = sc.serial.wrapping_add(1);
+        if sc.serial == 0 {
+            plane_slot.fill([0, 0]);
+            sc.serial = 1;
+        }
+        let ball = [0, 1, 2].map(|k| (xf[0][k] + xf[1][k] + xf[2][k]) / 3.0);
+        let ball_r = xf
+            .iter()
+            .map(|p| {
+                let d = [0, 1, 2].map(|k| p[k] - ball[k]);
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+            })
+            .fold(0.0f64, f64::max)
+            * GROW;
         let mut ctx = TriCtx {
             t,
             w,
             x,
             xf,
+            ball,
+            ball_r,
             vals,
+            plane_slot,
+            stamp: sc.serial,
             tri_points,
+            edge_points,
         };
         let (mut queue, mut visited) = (
             std::mem::take(&mut sc.queue),
@@ -543,14 +652,10 @@ impl<'a> Cut<'a> {
             }
             let (pv, sup) = (std::mem::take(&mut sc.pv), std::mem::take(&mut sc.sup));
             for s in &sup {
-                if let Sup::Plane(p) = *s {
-                    let flip = self.cx.cells[c as usize]
-                        .planes
-                        .iter()
-                        .find(|cp| cp.plane == p)
-                        .map(|cp| cp.flip);
+                if let Sup::Plane(p, k) = *s {
+                    let flip = self.cx.cells[c as usize].planes[k as usize].flip;
                     for &(d, fl) in &self.cx.plane_cells[p as usize] {
-                        if Some(fl) != flip && !visited.contains(&d) {
+                        if fl != flip && !visited.contains(&d) {
                             visited.push(d);
                             queue.push(d);
                         }
@@ -564,7 +669,9 @@ impl<'a> Cut<'a> {
         sc.queue = queue;
         sc.visited = visited;
         sc.vals = ctx.vals;
+        sc.plane_slot = ctx.plane_slot;
         sc.tri_points = ctx.tri_points;
+        sc.edge_points = ctx.edge_points;
         self.scratch = Some(sc);
         Ok(())
     }
@@ -572,32 +679,36 @@ impl<'a> Cut<'a> {
     /// Sign of plane `s` (global orientation) at a polygon vertex.
     fn sign(&self, ctx: &mut TriCtx, v: PV, s: u32) -> Result<i8, FractureError> {
         let cx = self.cx;
-        let sv = ctx.vals(cx, s);
+        let si = ctx.slot(cx, s);
         let ps = &cx.planes[s as usize];
         Ok(match v {
-            PV::Corner(i) => sign_vertex(sv[i as usize], ps),
+            PV::Corner(i) => sign_vertex(ctx.vals[si].v[i as usize], ps),
             PV::Edge { k, plane } => {
-                let pv = ctx.vals(cx, plane);
+                let pi = ctx.slot(cx, plane);
+                let (pv, sv) = (&ctx.vals[pi], &ctx.vals[si]);
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
-                sign_edge_point(
-                    pv[i],
-                    pv[j],
-                    sv[i],
-                    sv[j],
+                sign_edge_point_f(
+                    pv.v[i],
+                    pv.v[j],
+                    sv.v[i],
+                    sv.v[j],
+                    [pv.f[i], pv.f[j], sv.f[i], sv.f[j]],
                     &cx.planes[plane as usize].n,
                     &ps.n,
                 )
             }
             PV::Tri { p, q } => {
-                let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
-                let den = sign_det_pq1(&pv, &qv);
+                let (pi, qi) = (ctx.slot(cx, p), ctx.slot(cx, q));
+                let (pv, qv, sv) = (&ctx.vals[pi], &ctx.vals[qi], &ctx.vals[si]);
+                let den = sign_det_pq1(&pv.v, &qv.v);
                 if den == 0 {
                     return Ok(1);
                 }
-                sign_tri_point(
-                    &pv,
-                    &qv,
-                    &sv,
+                sign_tri_point_f(
+                    &pv.v,
+                    &qv.v,
+                    &sv.v,
+                    [pv.f, qv.f, sv.f],
                     &cx.planes[p as usize].n,
                     &cx.planes[q as usize].n,
                     &ps.n,
@@ -649,10 +760,32 @@ impl<'a> Cut<'a> {
     ) -> Result<bool, FractureError> {
         let cell = &self.cx.cells[c as usize];
         let base = self.cell_off[c as usize] as usize;
-        for (k, cp) in cell.planes.iter().enumerate() {
-            // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
-            // that has the triangle strictly on one side either changes nothing or empties it.
-            let [a, b, cc, d, err] = self.cell_f64[base + k];
+        let planes = &self.cell_f64[base..base + cell.planes.len()];
+        // Whole-triangle test in f64 first: the polygon lies in the triangle, so a plane
+        // that has the triangle strictly on one side either changes nothing or empties it.
+        //
+        // The same decision for most planes from the triangle's ball (centre `ball`,
+        // radius `ball_r`) alone: each corner value `v[i]` below differs from the
+        // centre's by at most `norm · ball_r`, and either evaluation errs by less than
+        // `err / 4`; `3 err` also covers the rounding of this sum. So a ball wholly beyond
+        // `±err` means all three `v[i]` are. Planes with the ball wholly inside (most)
+        // change nothing: they are passed over in a tight loop.
+        let [c0, c1, c2] = ctx.ball;
+        let r = ctx.ball_r;
+        let mut next = 0;
+        while let Some(skipped) = planes[next..].iter().position(|&[a, b, cc, d, err, norm]| {
+            let ball_inside = a * c0 + b * c1 + cc * c2 + d + (norm * r + 3.0 * err) < 0.0;
+            !ball_inside
+        }) {
+            let k = next + skipped;
+            next = k + 1;
+            let cp = &cell.planes[k];
+            let [a, b, cc, d, err, norm] = planes[k];
+            let vc = a * c0 + b * c1 + cc * c2 + d;
+            let reach = norm * r + 3.0 * err;
+            if vc - reach > 0.0 {
+                return Ok(false);
+            }
             let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
             if v[0] < -err && v[1] < -err && v[2] < -err {
                 continue;
@@ -664,10 +797,23 @@ impl<'a> Cut<'a> {
             let (mut any_in, mut any_out) = (false, false);
             for &pt in pv.iter() {
                 // A corner beyond the filter's bound has the sign of its `f64` value
-                // (already oriented out of the cell); anything else is decided exactly.
+                // (already oriented out of the cell), and so has a point of a mesh edge
+                // whose two ends are beyond it on the same side (the exact value there is
+                // between the ends' exact values, both of that sign); anything else is
+                // decided exactly.
                 let s = match pt {
                     PV::Corner(i) if v[i as usize].abs() > err => {
                         if v[i as usize] > 0.0 {
+                            1
+                        } else {
+                            -1
+                        }
+                    }
+                    PV::Edge { k, .. }
+                        if (v[k as usize] > err && v[(k as usize + 1) % 3] > err)
+                            || (v[k as usize] < -err && v[(k as usize + 1) % 3] < -err) =>
+                    {
+                        if v[k as usize] > 0.0 {
                             1
                         } else {
                             -1
@@ -699,7 +845,7 @@ impl<'a> Cut<'a> {
                 let j = (i + 1) % n;
                 let x = || match sup[i] {
                     Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
-                    Sup::Plane(p) => PV::Tri {
+                    Sup::Plane(p, _) => PV::Tri {
                         p: p.min(cp.plane),
                         q: p.max(cp.plane),
                     },
@@ -709,7 +855,7 @@ impl<'a> Cut<'a> {
                     nsup.push(sup[i]);
                     if !inside[j] {
                         npv.push(x());
-                        nsup.push(Sup::Plane(cp.plane));
+                        nsup.push(Sup::Plane(cp.plane, k as u32));
                     }
                 } else if inside[j] {
                     npv.push(x());
@@ -731,7 +877,7 @@ impl<'a> Cut<'a> {
             for &r in &pf.splits {
                 let mut i = 0;
                 while i < pv.len() {
-                    if sup[i] == Sup::Plane(plane) {
+                    if sup[i] == Sup::Plane(plane, k as u32) {
                         let j = (i + 1) % pv.len();
                         let (a, b) = (pv[i], pv[j]);
                         if !on_plane(a, r) && !on_plane(b, r) {
@@ -744,7 +890,7 @@ impl<'a> Cut<'a> {
                                         q: plane.max(r),
                                     },
                                 );
-                                sup.insert(i + 1, Sup::Plane(plane));
+                                sup.insert(i + 1, Sup::Plane(plane, k as u32));
                                 i += 1;
                             }
                         }
@@ -803,11 +949,8 @@ impl<'a> Cut<'a> {
         // Cut segments, recorded by the face's front cell.
         let cell = &self.cx.cells[c as usize];
         for i in 0..pv.len() {
-            let Sup::Plane(p) = sup[i] else { continue };
-            let Some(k) = cell.planes.iter().position(|cp| cp.plane == p) else {
-                continue;
-            };
-            let pf = &cell.plane_faces[k];
+            let Sup::Plane(_, k) = sup[i] else { continue };
+            let pf = &cell.plane_faces[k as usize];
             let face = if pf.faces.len() == 1 {
                 pf.faces[0].0
             } else {
@@ -857,30 +1000,40 @@ impl<'a> Cut<'a> {
             PV::Corner(i) => Ok((ctx.w[i as usize], Attr::Orig(orig[i as usize]))),
             PV::Edge { k, plane } => {
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
-                let pv = ctx.vals(cx, plane);
-                let t_local = to_f64(pv[i]) / (to_f64(pv[i]) - to_f64(pv[j]));
+                let pf = ctx.vals(cx, plane).f;
+                let t_local = pf[i] / (pf[i] - pf[j]);
                 let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0));
+                if let Some(&(_, _, id)) = ctx
+                    .edge_points
+                    .iter()
+                    .find(|&&(e, p, _)| e == k && p == plane)
+                {
+                    return Ok((id, attr));
+                }
                 let (a, b) = (ctx.w[i], ctx.w[j]);
                 let key = Key::Edge(a.min(b), a.max(b), plane);
                 if let Some(id) = self.pool.get(key) {
+                    ctx.edge_points.push((k, plane, id));
                     return Ok((id, attr));
                 }
                 let (lo, hi, plo, phi) = if a < b {
-                    (a, b, pv[i], pv[j])
+                    (a, b, pf[i], pf[j])
                 } else {
-                    (b, a, pv[j], pv[i])
+                    (b, a, pf[j], pf[i])
                 };
-                let t = (to_f64(plo) / (to_f64(plo) - to_f64(phi))).clamp(0.0, 1.0);
+                let t = (plo / (plo - phi)).clamp(0.0, 1.0);
                 let (pa, pb) = (
                     self.topo.welded_positions[lo as usize],
                     self.topo.welded_positions[hi as usize],
                 );
-                Ok((self.pool.insert(key, pa + (pb - pa) * t), attr))
+                let id = self.pool.insert(key, pa + (pb - pa) * t);
+                ctx.edge_points.push((k, plane, id));
+                Ok((id, attr))
             }
             PV::Tri { p, q } => {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
                 let edge = self.find_edge(ctx, p, q)?;
-                let bary = tri_point_barycentric(&pv, &qv);
+                let bary = tri_point_barycentric_f(pv.f, qv.f);
                 let attr = Attr::Bary(orig, bary);
                 if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
                     return Ok((id, attr));
@@ -893,8 +1046,8 @@ impl<'a> Cut<'a> {
                 let id = match self.pool.get(key) {
                     Some(id) => id,
                     None => {
-                        let (sp, sq) = (order.map(|k| pv[k]), order.map(|k| qv[k]));
-                        let b = tri_point_barycentric(&sp, &sq);
+                        let (sp, sq) = (order.map(|k| pv.f[k]), order.map(|k| qv.f[k]));
+                        let b = tri_point_barycentric_f(sp, sq);
                         let [a, bb, c] =
                             order.map(|k| self.topo.welded_positions[ctx.w[k] as usize]);
                         self.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
@@ -903,7 +1056,7 @@ impl<'a> Cut<'a> {
                 ctx.tri_points.push((edge, id));
                 // Which way the surface crosses the edge a→b: n_t·(n_P × n_Q) has the sign of
                 // det(P, Q, 1); the edge runs along ±(n_P × n_Q).
-                let den = sign_det_pq1(&pv, &qv);
+                let den = sign_det_pq1(&pv.v, &qv.v);
                 let e = &cx.edges[edge as usize];
                 let (va, vb) = (cx.vertices[e.a as usize].pos, cx.vertices[e.b as usize].pos);
                 let line = cross_f(&cx.planes[p as usize], &cx.planes[q as usize]);

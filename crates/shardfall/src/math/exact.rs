@@ -93,10 +93,20 @@ fn gcd_u128(mut a: u128, mut b: u128) -> u128 {
 /// `v as f64`, correctly rounded like the cast, but through the one-instruction `i64`
 /// conversion when `v` fits (plane values of real meshes do); the `i128` cast is a library
 /// call several times slower.
+///
+/// Below 2^106 in magnitude (plane values of large meshes), `v = a·2^53 + b` with
+/// `0 <= b < 2^53` and `|a| <= 2^53`: both terms are exact doubles, so their one rounded
+/// sum is `v` correctly rounded, to nearest with ties to even, as the cast rounds.
 #[inline]
 pub(crate) fn to_f64(v: i128) -> f64 {
     match i64::try_from(v) {
         Ok(s) => s as f64,
+        Err(_) if (v >> 106) == 0 || (v >> 106) == -1 => {
+            const TWO_53: f64 = 9_007_199_254_740_992.0;
+            let a = (v >> 53) as i64;
+            let b = (v & ((1i128 << 53) - 1)) as i64;
+            a as f64 * TWO_53 + b as f64
+        }
         Err(_) => v as f64,
     }
 }
@@ -131,6 +141,7 @@ pub(crate) fn sign_vertex(value: i128, plane: &IPlane) -> i8 {
 /// `pa, pb` are `P` at the edge's ends (opposite perturbed signs), `qa, qb` are `Q` there.
 /// `Q(E) = (qa·pb − pa·qb) / (pb − pa)`; at an exact zero the δ-coefficient
 /// `(pb − pa)·n_Q − (qb − qa)·n_P` decides.
+#[cfg(test)]
 pub(crate) fn sign_edge_point(
     pa: i128,
     pb: i128,
@@ -139,9 +150,25 @@ pub(crate) fn sign_edge_point(
     np: &[i64; 3],
     nq: &[i64; 3],
 ) -> i8 {
+    let f = [to_f64(pa), to_f64(pb), to_f64(qa), to_f64(qb)];
+    sign_edge_point_f(pa, pb, qa, qb, f, np, nq)
+}
+
+/// [`sign_edge_point`] with `f = [pa, pb, qa, qb]` already converted by [`to_f64`] (the
+/// caller keeps them per plane).
+#[inline]
+pub(crate) fn sign_edge_point_f(
+    pa: i128,
+    pb: i128,
+    qa: i128,
+    qb: i128,
+    f: [f64; 4],
+    np: &[i64; 3],
+    nq: &[i64; 3],
+) -> i8 {
     let den = pb - pa;
     let den_sign = den.signum() as i8;
-    let (fa, fb) = (to_f64(qa) * to_f64(pb), to_f64(pa) * to_f64(qb));
+    let (fa, fb) = (f[2] * f[1], f[0] * f[3]);
     let approx = fa - fb;
     let bound = (fa.abs() + fb.abs()) * 4.0 * f64::EPSILON;
     let num_sign = if approx > bound {
@@ -218,7 +245,7 @@ fn det3_exact(r0: &[i128; 3], r1: &[i128; 3], r2: &[i128; 3]) -> I256 {
     wide(r0[0]) * c0 - wide(r0[1]) * c1 + wide(r0[2]) * c2
 }
 
-fn f3(v: &[i128; 3]) -> [f64; 3] {
+pub(crate) fn f3(v: &[i128; 3]) -> [f64; 3] {
     [to_f64(v[0]), to_f64(v[1]), to_f64(v[2])]
 }
 
@@ -233,6 +260,7 @@ pub(crate) struct Unresolvable;
 /// the corners). Moving the mesh by δ adds `n·δ` to every value of a row, which changes
 /// the numerator by `δ · (n_P det(1,Q,R) + n_Q det(P,1,R) + n_R det(P,Q,1))` and leaves the
 /// denominator alone. The only undecidable case is `R` containing the line `P ∩ Q`.
+#[cfg(test)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sign_tri_point(
     p: &[i128; 3],
@@ -243,7 +271,22 @@ pub(crate) fn sign_tri_point(
     nr: &[i64; 3],
     den_sign: i8,
 ) -> Result<i8, Unresolvable> {
-    let (approx, bound) = det3_f64(f3(p), f3(q), f3(r));
+    sign_tri_point_f(p, q, r, [f3(p), f3(q), f3(r)], np, nq, nr, den_sign)
+}
+
+/// [`sign_tri_point`] with the rows `p, q, r` already converted by [`to_f64`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn sign_tri_point_f(
+    p: &[i128; 3],
+    q: &[i128; 3],
+    r: &[i128; 3],
+    f: [[f64; 3]; 3],
+    np: &[i64; 3],
+    nq: &[i64; 3],
+    nr: &[i64; 3],
+    den_sign: i8,
+) -> Result<i8, Unresolvable> {
+    let (approx, bound) = det3_f64(f[0], f[1], f[2]);
     let num_sign = if approx > bound {
         1
     } else if approx < -bound {
@@ -270,9 +313,14 @@ pub(crate) fn sign_tri_point(
 }
 
 /// Barycentric coordinates (as `f64`) of the point where the triangle meets `P ∩ Q`.
+#[cfg(test)]
 pub(crate) fn tri_point_barycentric(p: &[i128; 3], q: &[i128; 3]) -> [f64; 3] {
+    tri_point_barycentric_f(f3(p), f3(q))
+}
+
+/// [`tri_point_barycentric`] of the rows already converted by [`to_f64`].
+pub(crate) fn tri_point_barycentric_f(pf: [f64; 3], qf: [f64; 3]) -> [f64; 3] {
     // α, β, γ solve [p; q; 1]·[α β γ]ᵀ = [0 0 1]ᵀ.
-    let (pf, qf) = (f3(p), f3(q));
     let d = (pf[1] - pf[0]) * (qf[2] - qf[0]) - (pf[2] - pf[0]) * (qf[1] - qf[0]);
     if d == 0.0 {
         return [1.0 / 3.0; 3];
@@ -439,6 +487,36 @@ mod tests {
             den
         )
         .is_err());
+    }
+
+    #[test]
+    fn to_f64_rounds_as_the_cast() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for shift in 0..=60 {
+            for _ in 0..2000 {
+                let v = ((i128::from(next()) << 64) | i128::from(next())) >> shift;
+                assert_eq!(to_f64(v).to_bits(), (v as f64).to_bits(), "{v}");
+            }
+        }
+        // Ties and the ends of the split range.
+        for v in [
+            (1i128 << 106) - 1,
+            -(1i128 << 106),
+            (1i128 << 64) + (1 << 11),
+            (1i128 << 64) + (3 << 11),
+            -((1i128 << 64) + (1 << 11)),
+            (1i128 << 105) + (1 << 52),
+            i128::from(i64::MAX) + 1,
+            i128::from(i64::MIN) - 1,
+        ] {
+            assert_eq!(to_f64(v).to_bits(), (v as f64).to_bits(), "{v}");
+        }
     }
 
     #[test]
