@@ -425,6 +425,7 @@ impl Run<'_> {
             self.fracturer
                 .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
         self.fracturer.quiet_not_closed = false;
+        self.fracturer.refused = None;
         self.timings.fracture += ms(t);
         let set = match result {
             Ok(set) => set,
@@ -499,16 +500,21 @@ impl Run<'_> {
         mesh: &Mesh,
         fill: bool,
         report: &mut ObjectReport,
+        open: Option<Topology>,
     ) -> Result<crate::repair::Repaired, ObjectError> {
         let t = Instant::now();
         let mut opts = self.options.repair_options.clone();
         if !fill {
             opts = opts.with_fill_holes(false);
         }
+        // Only ever the object's own mesh, which `fracture_object` validated (and `open`,
+        // when given, its weld from the direct attempt's refusal).
         let repaired =
-            repair_object(object, mesh, &opts).map_err(|source| ObjectError::Repair {
-                object: object.to_string(),
-                source,
+            crate::repair::repair_valid_object(object, mesh, &opts, open).map_err(|source| {
+                ObjectError::Repair {
+                    object: object.to_string(),
+                    source,
+                }
             })?;
         self.timings.repair += ms(t);
         report.repair = Some(repaired.report.clone());
@@ -541,6 +547,8 @@ impl Run<'_> {
             self.fracturer
                 .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
         self.fracturer.quiet_not_closed = false;
+        // The refusal's weld of this mesh, for the repair below.
+        let open = self.fracturer.refused.take();
         self.timings.fracture += ms(t);
         match direct {
             Ok(set) => {
@@ -574,7 +582,7 @@ impl Run<'_> {
             return self.parts_solid(object, vec![mesh.clone()], report);
         }
         // 2. Repaired, as one.
-        let repaired = self.repair(object, mesh, true, report)?;
+        let repaired = self.repair(object, mesh, true, report, open)?;
         // The cutter's test of closedness (by position, on its grid) decides: repair's
         // own `closed_after` also asks one fan per vertex, which cutting does not need.
         if repaired.report.boundary_edges_after == 0 && !repaired.report.unchanged {
@@ -664,7 +672,7 @@ impl Run<'_> {
         report: &mut ObjectReport,
     ) -> Result<FragmentSet, ObjectError> {
         let (surface, components) = if self.options.repair {
-            let r = self.repair(object, mesh, false, report)?;
+            let r = self.repair(object, mesh, false, report, None)?;
             let components = r.component_meshes();
             (r.mesh, components)
         } else {

@@ -144,6 +144,10 @@ pub struct Fracturer {
     /// Skip the edge report of a `NotClosed` error (its counts are then zero): callers
     /// that only test closedness on the way to repairing (`object`) do not pay for it.
     pub(crate) quiet_not_closed: bool,
+    /// After a quiet `NotClosed` refusal whose grid weld merged only vertices at equal
+    /// positions: that weld, which is then exactly [`Topology::new`]'s (same ids in order
+    /// of first appearance, positions with −0 as +0), so repair need not weld again.
+    pub(crate) refused: Option<Topology>,
 }
 
 impl std::fmt::Debug for Fracturer {
@@ -209,10 +213,23 @@ impl Fracturer {
         let t0 = std::time::Instant::now();
         mesh.validate()?;
         let t1 = std::time::Instant::now();
+        self.refused = None;
         let (grid, topo) = weld_on_grid(mesh, placement)?;
         // The one-pass test; the full report (slower) only to explain a failure.
         let Some(analysis) = topo.closed_analysis() else {
             if self.quiet_not_closed {
+                let exact = mesh
+                    .positions
+                    .iter()
+                    .zip(&topo.weld)
+                    .all(|(p, &w)| topo.welded_positions[w as usize] == *p);
+                if exact {
+                    let mut topo = topo;
+                    for p in &mut topo.welded_positions {
+                        *p += glam::DVec3::ZERO;
+                    }
+                    self.refused = Some(topo);
+                }
                 return Err(FractureError::NotClosed {
                     boundary_edges: 0,
                     non_manifold_edges: 0,

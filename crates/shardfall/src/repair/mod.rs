@@ -476,7 +476,29 @@ pub fn repair_object(
     mesh: &Mesh,
     opts: &RepairOptions,
 ) -> Result<Repaired, RepairError> {
-    let mut r = repair_pass(name, mesh, opts)?;
+    repair_object_checked(name, mesh, opts, false, None)
+}
+
+/// [`repair_object`] of a mesh that already passed [`Mesh::validate`] (the object
+/// ladder validates first): the same result without validating it again, and without
+/// welding it again when `open` is its [`Topology::new`], known not to be closed.
+pub(crate) fn repair_valid_object(
+    name: &str,
+    mesh: &Mesh,
+    opts: &RepairOptions,
+    open: Option<Topology>,
+) -> Result<Repaired, RepairError> {
+    repair_object_checked(name, mesh, opts, true, open)
+}
+
+fn repair_object_checked(
+    name: &str,
+    mesh: &Mesh,
+    opts: &RepairOptions,
+    validated: bool,
+    open: Option<Topology>,
+) -> Result<Repaired, RepairError> {
+    let mut r = repair_pass(name, mesh, opts, validated, open)?;
     // Triangles dropped as conflicts open new, small holes: another pass fills them
     // (at most two more, each kept only when it leaves fewer boundary edges).
     while r.report.passes < 3
@@ -485,7 +507,7 @@ pub fn repair_object(
         && r.report.conflicts_dropped > 0
         && r.report.boundary_edges_after > 0
     {
-        let Ok(next) = repair_pass(name, &r.mesh, opts) else {
+        let Ok(next) = repair_pass(name, &r.mesh, opts, false, None) else {
             break;
         };
         if next.report.boundary_edges_after >= r.report.boundary_edges_after {
@@ -749,10 +771,21 @@ fn six_volume(pos: &[DVec3], tris: &[[u32; 3]]) -> f64 {
 const SKIP_FIT: f64 = 3e-4;
 
 /// One pass of [`repair_object`].
-fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired, RepairError> {
+fn repair_pass(
+    name: &str,
+    mesh: &Mesh,
+    opts: &RepairOptions,
+    validated: bool,
+    open: Option<Topology>,
+) -> Result<Repaired, RepairError> {
     let object = name.to_string();
-    match mesh.validate() {
-        Ok(_) => {}
+    let valid = if validated {
+        Ok(())
+    } else {
+        mesh.validate().map(|_| ())
+    };
+    match valid {
+        Ok(()) => {}
         Err(MeshError::Empty) => return Err(RepairError::Empty { object }),
         Err(MeshError::NoTrianglesLeft) => {
             return Err(RepairError::NoTrianglesLeft {
@@ -770,8 +803,14 @@ fn repair_pass(name: &str, mesh: &Mesh, opts: &RepairOptions) -> Result<Repaired
         ..Default::default()
     };
 
-    let topo = Topology::new(mesh);
-    if let Some((count, ids)) = topo.closed_components() {
+    let known_open = open.is_some();
+    let topo = open.unwrap_or_else(|| Topology::new(mesh));
+    let closed = if known_open {
+        None
+    } else {
+        topo.closed_components()
+    };
+    if let Some((count, ids)) = closed {
         // Closed input: returned as is, so repair never changes what fracture would do,
         // except for triangles with two corners at one position, which closedness
         // ignores (the components of the others do not change).

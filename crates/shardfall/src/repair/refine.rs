@@ -413,7 +413,7 @@ pub(crate) fn estimate(
 }
 
 /// Vertices of a patch that [`estimate`] evaluates at most.
-const ESTIMATE_SAMPLES: usize = 32;
+const ESTIMATE_SAMPLES: usize = 16;
 
 /// What [`fit`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
