@@ -874,7 +874,6 @@ fn repair_pass(
         .iter()
         .map(|t| t.map(|i| wid[i as usize]))
         .collect();
-    report.boundary_edges_before = topo.edge_report().boundary_edges;
 
     // 3. Degenerate and duplicate triangles.
     let mut keep: Vec<bool> = tri_w
@@ -909,6 +908,13 @@ fn repair_pass(
     // 4.–5. Manifold gluing, orientation, split vertices.
     let tris: Vec<[u32; 3]> = kept.iter().map(|&t| tri_w[t as usize]).collect();
     let surf = surface::Surface::build(&tris, wpos);
+    // Boundary edges by exact position: when the weld merged nothing and no triangle
+    // was dropped, the surface's edges are the input's (ids renamed one to one).
+    report.boundary_edges_before = if report.vertices_welded == 0 && kept.len() == tri_w.len() {
+        surf.edges.single_sided()
+    } else {
+        topo.edge_report().boundary_edges
+    };
     report.non_manifold_edges_found = surf.non_manifold_edges;
     report.non_orientable_edges = surf.non_orientable;
     report.triangles_flipped = surf.flip.iter().filter(|f| **f).count();

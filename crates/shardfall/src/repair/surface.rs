@@ -70,6 +70,13 @@ impl EdgeBuckets {
         }
     }
 
+    /// Edges with exactly one side (boundary edges).
+    pub fn single_sided(&self) -> usize {
+        let mut count = 0;
+        self.for_each(|_, _, sides| count += usize::from(sides.len() == 1));
+        count
+    }
+
     /// True when some triangle has the edge `a`–`b`.
     pub fn exists(&self, a: u32, b: u32) -> bool {
         let (lo, hi) = (a.min(b) as usize, a.max(b));
