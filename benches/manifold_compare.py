@@ -25,7 +25,8 @@ Modes:
       timed too: manifold3d runs warm in this process, so that is the like-for-like
       figure; and once more with `--prepared` (the mesh validated and analysed once,
       outside the timing, by `PreparedMesh`: what an engine blasting a loaded object
-      pays per blast).
+      pays per blast), and that with `--parallel` (`FractureOptions::parallel`: rayon's
+      threads, as manifold3d uses every core).
 
 Cell planes: a plane with `neighbor = j >= 0` is taken as the perpendicular bisector
 of sites i and j (across the grain for wood: z dropped), which is what shardfall's
@@ -276,6 +277,7 @@ def bench(args):
                 # timed warm too.
                 warm = None
                 warm_prepared = None
+                warm_parallel = None
                 timing = find_timing(cli)
                 if timing:
                     out = run([timing, path, str(cells)])
@@ -285,10 +287,18 @@ def bench(args):
                     out = run([timing, path, str(cells), "--prepared"])
                     found = re.search(r"median ([0-9.]+) ms", out)
                     warm_prepared = float(found.group(1)) if found else None
+                    # The same on rayon's threads (`FractureOptions::parallel`): manifold3d
+                    # uses every core too.
+                    out = run([timing, path, str(cells), "--prepared", "--parallel"])
+                    found = re.search(r"median ([0-9.]+) ms", out)
+                    warm_parallel = float(found.group(1)) if found else None
                 pattern = json.loads(pattern_path.read_text())
                 theirs = []
+                cpu = []
                 for _ in range(args.runs):
+                    c0 = time.process_time()
                     _, _, seconds = cell_volumes(verts, faces, pattern, report["placement"])
+                    cpu.append((time.process_time() - c0) / seconds)
                     theirs.append(seconds * 1e3)
                 row = {
                     "mesh": name,
@@ -300,15 +310,19 @@ def bench(args):
                     "shardfall_prepare_ms": statistics.median(prep),
                     "shardfall_warm_ms": warm,
                     "shardfall_warm_prepared_ms": warm_prepared,
+                    "shardfall_warm_prepared_parallel_ms": warm_parallel,
                     "manifold3d_ms": statistics.median(theirs),
+                    # CPU seconds per wall second: the cores manifold3d kept busy.
+                    "manifold3d_cores": statistics.median(cpu),
                     "runs": args.runs,
                 }
                 results.append(row)
                 print(
                     f"{name:>15} {cells:>4} cells: shardfall {row['shardfall_ms']:9.1f} ms (+{row['shardfall_prepare_ms']:.1f} prepare; "
                     f"warm {warm if warm is not None else float('nan'):.2f} ms, "
-                    f"prepared {warm_prepared if warm_prepared is not None else float('nan'):.2f} ms), "
-                    f"manifold3d {row['manifold3d_ms']:9.1f} ms ({row['fragments']} fragments)",
+                    f"prepared {warm_prepared if warm_prepared is not None else float('nan'):.2f} ms, "
+                    f"parallel {warm_parallel if warm_parallel is not None else float('nan'):.2f} ms), "
+                    f"manifold3d {row['manifold3d_ms']:9.1f} ms on {row['manifold3d_cores']:.1f} cores ({row['fragments']} fragments)",
                     flush=True,
                 )
     doc = {

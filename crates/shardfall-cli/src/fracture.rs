@@ -80,6 +80,10 @@ pub struct FractureArgs {
     /// volume error, timings).
     #[arg(long)]
     report: Option<PathBuf>,
+    /// Threads for the cut: 0 (the default) uses every core, 1 only this thread. The
+    /// output is the same bytes either way.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
 }
 
 /// Object mode on the command line.
@@ -190,7 +194,11 @@ fn object_options(
         .with_repair_options(
             shardfall::repair::RepairOptions::default().with_fit_holes(!a.no_fit_holes),
         )
-        .with_fracture(FractureOptions::default().with_density(density));
+        .with_fracture(
+            FractureOptions::default()
+                .with_density(density)
+                .with_parallel(a.threads != 1),
+        );
     options.thickness = thickness;
     Ok(options)
 }
@@ -221,6 +229,13 @@ fn print_object(r: &shardfall::object::ObjectReport, fragments: usize) {
 /// Runs the subcommand.
 pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
     let start = Instant::now();
+    if a.threads > 1 {
+        // Only the first pool built counts; a second build (tests in one process) is
+        // harmless to ignore.
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(a.threads)
+            .build_global();
+    }
     let nodes = io::load(&a.input)
         .with_context(|| format!("cannot read the mesh {}", a.input.display()))?;
     let (pattern, pattern_info) = match (&a.pattern, a.material, a.cells) {

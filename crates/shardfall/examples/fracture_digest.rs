@@ -6,7 +6,8 @@
 //! (`DATA_DIR` defaults to `../shared/data`; meshes that are missing are skipped, and
 //! `QUICK=1` runs the small cases only). Each case also runs through
 //! [`Fracturer::fracture_prepared`] and through a fresh `Fracturer`; a line starting with
-//! `MISMATCH` means those disagree with the one-shot call.
+//! `MISMATCH` means those disagree with the one-shot call (as does the parallel cut,
+//! `FractureOptions::parallel`, run on each case too).
 
 use glam::{DVec3, Vec2};
 use sha2::{Digest, Sha256};
@@ -256,6 +257,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         }
                         Err(e) => format!("error {e:?}"),
                     };
+                    // So must the parallel cut.
+                    let parallel = opt.clone().with_parallel(true);
+                    let via_parallel = match shared.fracture(mesh, pattern, placement, &parallel) {
+                        Ok(set) => format!("{} {:?}", digest(&set), shared.last_stats()),
+                        Err(e) => format!("error {e:?}"),
+                    };
+                    if via_parallel != line {
+                        println!("MISMATCH parallel {mname} {pname} {lname} o{oi}: {via_parallel}");
+                    }
                     if via_prepared != line {
                         println!("MISMATCH prepared {mname} {pname} {lname} o{oi}: {via_prepared}");
                     }

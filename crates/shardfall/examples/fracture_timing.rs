@@ -1,10 +1,11 @@
 //! Times `Fracturer::fracture` on one mesh with a cached pattern complex, for profilers
 //! (callgrind, perf): the benchmarks' placement rule, seed 7.
 //!
-//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS [--prepared]`
+//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS [--prepared] [--parallel]`
 //! (`ITERS` repeats, default 20; the first, which builds the complex, is not timed).
 //! With `--prepared` the mesh is made a `PreparedMesh` once, untimed, and every call is
 //! `Fracturer::fracture_prepared`; without it every call is the one-shot `fracture`.
+//! `--parallel` sets `FractureOptions::parallel` (rayon's pool: `RAYON_NUM_THREADS`).
 
 use std::time::Instant;
 
@@ -20,7 +21,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .next()
         .ok_or("usage: fracture_timing MESH CELLS")?
         .parse()?;
-    let prepared_mode = args.next().as_deref() == Some("--prepared");
+    let flags: Vec<String> = args.collect();
+    let prepared_mode = flags.iter().any(|f| f == "--prepared");
+    let parallel = flags.iter().any(|f| f == "--parallel");
     let iters: usize = std::env::var("ITERS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -29,7 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (lo, hi) = mesh.bounds().ok_or("empty mesh")?;
     let placement = Placement::random(7, (lo + hi) * 0.5, 0.5 * (hi - lo).length() * 0.5);
     let pattern = Pattern::concrete(cells, 7, SitePacking::Uniform)?;
-    let options = FractureOptions::default();
+    let options = FractureOptions::default().with_parallel(parallel);
     let mut fracturer = Fracturer::new();
     let prepared = if prepared_mode {
         Some(PreparedMesh::new(&mesh)?)
@@ -41,6 +44,43 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => f.fracture(&mesh, &pattern, &placement, &options),
     };
     let set = cut(&mut fracturer)?;
+    if flags.iter().any(|f| f == "--compare") {
+        // Sequential and parallel calls alternated, so both meet the same machine.
+        let (seq, par) = (
+            options.clone().with_parallel(false),
+            options.clone().with_parallel(true),
+        );
+        let run =
+            |f: &mut Fracturer, o: &FractureOptions| -> Result<f64, Box<dyn std::error::Error>> {
+                let t = Instant::now();
+                match &prepared {
+                    Some(p) => f.fracture_prepared(p, &pattern, &placement, o)?,
+                    None => f.fracture(&mesh, &pattern, &placement, o)?,
+                };
+                Ok(t.elapsed().as_secs_f64() * 1e3)
+            };
+        run(&mut fracturer, &par)?;
+        let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..iters {
+            let x = run(&mut fracturer, &seq)?;
+            let y = run(&mut fracturer, &par)?;
+            a.push(x);
+            b.push(y);
+            r.push(x / y);
+        }
+        for v in [&mut a, &mut b, &mut r] {
+            v.sort_by(f64::total_cmp);
+        }
+        let m = iters / 2;
+        println!(
+            "{} triangles, {cells} cells: sequential median {:.3} ms, parallel median {:.3} ms, speed-up (median of pairs) {:.2}x over {iters} pairs",
+            mesh.triangle_count(),
+            a[m],
+            b[m],
+            r[m]
+        );
+        return Ok(());
+    }
     let mut times = Vec::with_capacity(iters);
     for _ in 0..iters {
         let t = Instant::now();
@@ -51,10 +91,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     times.sort_by(f64::total_cmp);
     let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
     println!(
-        "{} triangles, {cells} cells{}: {} fragments, median {median:.3} ms over {iters}",
+        "{} triangles, {cells} cells{}{}: {} fragments, median {median:.3} ms over {iters} (min {:.3} ms)",
         mesh.triangle_count(),
         if prepared_mode { " (prepared)" } else { "" },
-        set.fragments.len()
+        if parallel { " (parallel)" } else { "" },
+        set.fragments.len(),
+        times.first().copied().unwrap_or(f64::NAN)
     );
     Ok(())
 }

@@ -96,99 +96,63 @@ impl Cut<'_> {
         let mut owner = [vec![u32::MAX; cap_tris], vec![u32::MAX; cap_tris]];
         let mut fragments = Vec::new();
         let mut dust = 0usize;
-        scratch.prepare(self.pool.pos.len(), self.mesh.positions.len());
+        // Each group's cap sides (a range of `sides`, which is sorted by group).
+        let mut group_sides = Vec::with_capacity(groups.len());
         let mut next_side = 0;
-        for &((cell, comp), (r0, r1)) in &groups {
-            while next_side < sides.len() && sides[next_side].0 < (cell, comp) {
+        for &(key, _) in &groups {
+            while next_side < sides.len() && sides[next_side].0 < key {
                 next_side += 1;
             }
             let first_side = next_side;
-            while next_side < sides.len() && sides[next_side].0 == (cell, comp) {
+            while next_side < sides.len() && sides[next_side].0 == key {
                 next_side += 1;
             }
-            let group_sides = &sides[first_side..next_side];
-            // The group's triangles, surface ones first (in `order`), then the cap sides
-            // in cap order, as one mesh whose vertices are numbered by first use; its
-            // connected pieces come with it.
-            let group = self.group_mesh(
-                &order[r0 as usize..r1 as usize],
-                group_sides,
-                &caps,
-                scratch,
-            );
-            let n_surf = (r1 - r0) as usize;
-            if group.pieces == 1 {
-                // One piece (the usual case): the group's mesh is the fragment's.
-                let uncut = group.indices.len() == n_surf;
-                let (mesh, bounds) = group.into_mesh(self.mesh);
+            group_sides.push(first_side..next_side);
+        }
+        let built = self.build_groups(&groups, &group_sides, &sides, &order, &caps, scratch);
+        for (g, out) in built.into_iter().enumerate() {
+            let cell = groups[g].0 .0;
+            let group_sides = &sides[group_sides[g].clone()];
+            // Cap triangles of the group, in group order: (side of `owner`, cap triangle).
+            let mut cap_refs = Vec::new();
+            if out.cap_piece.is_some() {
+                for &(_, ci, rev) in group_sides {
+                    let base = cap_base[ci as usize];
+                    for t in 0..caps[ci as usize].tris.len() as u32 {
+                        cap_refs.push((usize::from(rev), (base + t) as usize));
+                    }
+                }
+            }
+            for (p, piece) in out.pieces.into_iter().enumerate() {
                 let index = fragments.len() as u32;
-                match self.piece_mass(&mesh, bounds) {
-                    Some(mass) => {
+                let Some(mass) = piece.mass else {
+                    dust += 1;
+                    continue;
+                };
+                let mut uncut = piece.uncut;
+                match &out.cap_piece {
+                    // One piece: every cap side of the group is its.
+                    None => {
                         for &(_, ci, rev) in group_sides {
                             let base = cap_base[ci as usize] as usize;
                             let n = caps[ci as usize].tris.len();
                             owner[usize::from(rev)][base..base + n].fill(index);
                         }
-                        fragments.push(Fragment {
-                            cell,
-                            mesh,
-                            mass,
-                            bounds,
-                            uncut,
-                        });
                     }
-                    None => dust += 1,
-                }
-                continue;
-            }
-            if group.indices.is_empty() {
-                continue;
-            }
-            // Several pieces: numbered by first triangle, cavity walls joined to their
-            // hosts, then each piece's triangles (in group order) and vertices (numbered
-            // by first use among them) taken out of the group's mesh.
-            let nv = group.positions.len();
-            let mut root_piece = vec![u32::MAX; nv];
-            let mut piece_of = Vec::with_capacity(group.indices.len());
-            let mut pieces = 0u32;
-            for t in &group.indices {
-                let r = find(&mut scratch.uf, t[0]) as usize;
-                if root_piece[r] == u32::MAX {
-                    root_piece[r] = pieces;
-                    pieces += 1;
-                }
-                piece_of.push(root_piece[r]);
-            }
-            if pieces > 1 {
-                pieces = merge_cavities(&group.indices, &mut piece_of, pieces, &group.positions);
-            }
-            let split = group.split(&piece_of, pieces as usize, self.mesh);
-            // Cap triangles of the group, in group order: (side of `owner`, cap triangle).
-            let mut cap_refs = Vec::with_capacity(group.indices.len() - n_surf);
-            for &(_, ci, rev) in group_sides {
-                let base = cap_base[ci as usize];
-                for t in 0..caps[ci as usize].tris.len() as u32 {
-                    cap_refs.push((usize::from(rev), (base + t) as usize));
-                }
-            }
-            for (p, (mesh, bounds)) in split.into_iter().enumerate() {
-                let index = fragments.len() as u32;
-                let Some(mass) = self.piece_mass(&mesh, bounds) else {
-                    dust += 1;
-                    continue;
-                };
-                let mut uncut = true;
-                for (i, &(side, k)) in cap_refs.iter().enumerate() {
-                    if piece_of[n_surf + i] as usize == p {
-                        owner[side][k] = index;
-                        uncut = false;
+                    Some(cap_piece) => {
+                        for (&(side, k), &q) in cap_refs.iter().zip(cap_piece) {
+                            if q as usize == p {
+                                owner[side][k] = index;
+                                uncut = false;
+                            }
+                        }
                     }
                 }
                 fragments.push(Fragment {
                     cell,
-                    mesh,
+                    mesh: piece.mesh,
                     mass,
-                    bounds,
+                    bounds: piece.bounds,
                     uncut,
                 });
             }
@@ -241,6 +205,130 @@ impl Cut<'_> {
             dust_dropped: dust,
         };
         Ok((FragmentSet { fragments, bonds }, stats))
+    }
+
+    /// The fragments of every group (see [`Cut::build_group`]), in group order: on this
+    /// thread, or with [`FractureOptions::parallel`](super::FractureOptions::parallel) in
+    /// contiguous runs of groups on rayon's threads, each with its own scratch.
+    fn build_groups(
+        &self,
+        groups: &[GroupKey],
+        group_sides: &[std::ops::Range<usize>],
+        sides: &[CapSide],
+        order: &[u32],
+        caps: &[super::caps::Cap],
+        scratch: &mut Scratch,
+    ) -> Vec<GroupOut> {
+        let pool = self.pool.pos.len();
+        let orig = self.mesh.positions.len();
+        let one = |sc: &mut Scratch, g: usize| {
+            let ((_, _), (r0, r1)) = groups[g];
+            self.build_group(
+                &order[r0 as usize..r1 as usize],
+                &sides[group_sides[g].clone()],
+                caps,
+                sc,
+            )
+        };
+        #[cfg(feature = "parallel")]
+        if self.options.parallel {
+            let runs = parallel_runs(groups, group_sides, sides, caps);
+            if runs.len() > 1 {
+                use rayon::prelude::*;
+                let mut spare = std::mem::take(&mut scratch.spare);
+                spare.resize_with(runs.len() - 1, Scratch::default);
+                let mut scratches: Vec<&mut Scratch> = std::iter::once(&mut *scratch)
+                    .chain(spare.iter_mut())
+                    .collect();
+                let outs: Vec<Vec<GroupOut>> = scratches
+                    .par_iter_mut()
+                    .zip(runs.par_iter())
+                    .map(|(sc, run)| {
+                        sc.prepare(pool, orig);
+                        run.clone().map(|g| one(sc, g)).collect()
+                    })
+                    .collect();
+                drop(scratches);
+                scratch.spare = spare;
+                return outs.into_iter().flatten().collect();
+            }
+        }
+        scratch.prepare(pool, orig);
+        (0..groups.len()).map(|g| one(scratch, g)).collect()
+    }
+
+    /// One group's fragments: its mesh (surface triangles, then cap sides) split into
+    /// connected pieces, cavity walls joined to their hosts, each with its mass
+    /// properties (`None`: dust).
+    fn build_group(
+        &self,
+        surf_ids: &[u32],
+        group_sides: &[CapSide],
+        caps: &[super::caps::Cap],
+        scratch: &mut Scratch,
+    ) -> GroupOut {
+        // The group's triangles, surface ones first (in `order`), then the cap sides
+        // in cap order, as one mesh whose vertices are numbered by first use; its
+        // connected pieces come with it.
+        let group = self.group_mesh(surf_ids, group_sides, caps, scratch);
+        let n_surf = surf_ids.len();
+        if group.pieces == 1 {
+            // One piece (the usual case): the group's mesh is the fragment's.
+            let uncut = group.indices.len() == n_surf;
+            let (mesh, bounds) = group.into_mesh(self.mesh);
+            let mass = self.piece_mass(&mesh, bounds);
+            return GroupOut {
+                pieces: vec![PieceOut {
+                    mesh,
+                    bounds,
+                    mass,
+                    uncut,
+                }],
+                cap_piece: None,
+            };
+        }
+        if group.indices.is_empty() {
+            return GroupOut {
+                pieces: Vec::new(),
+                cap_piece: None,
+            };
+        }
+        // Several pieces: numbered by first triangle, cavity walls joined to their
+        // hosts, then each piece's triangles (in group order) and vertices (numbered
+        // by first use among them) taken out of the group's mesh.
+        let nv = group.positions.len();
+        let mut root_piece = vec![u32::MAX; nv];
+        let mut piece_of = Vec::with_capacity(group.indices.len());
+        let mut pieces = 0u32;
+        for t in &group.indices {
+            let r = find(&mut scratch.uf, t[0]) as usize;
+            if root_piece[r] == u32::MAX {
+                root_piece[r] = pieces;
+                pieces += 1;
+            }
+            piece_of.push(root_piece[r]);
+        }
+        if pieces > 1 {
+            pieces = merge_cavities(&group.indices, &mut piece_of, pieces, &group.positions);
+        }
+        let split = group.split(&piece_of, pieces as usize, self.mesh);
+        let pieces = split
+            .into_iter()
+            .map(|(mesh, bounds)| {
+                let mass = self.piece_mass(&mesh, bounds);
+                PieceOut {
+                    mesh,
+                    bounds,
+                    mass,
+                    uncut: true,
+                }
+            })
+            .collect();
+        piece_of.drain(..n_surf);
+        GroupOut {
+            pieces,
+            cap_piece: Some(piece_of),
+        }
     }
 
     /// Mass properties of a piece about its bounds centre, or `None` for a closed piece
@@ -407,6 +495,75 @@ impl Cut<'_> {
         }
         tri
     }
+}
+
+/// A group: `(cell, comp)` and its range of the surface order.
+type GroupKey = ((u32, u32), (u32, u32));
+
+/// A cap side a group takes: the group, the cap, reversed (the back cell's side).
+type CapSide = ((u32, u32), u32, bool);
+
+/// A group's fragments (see [`Cut::build_group`]).
+struct GroupOut {
+    pieces: Vec<PieceOut>,
+    /// With several pieces: the piece of each of the group's cap triangles (in the order
+    /// of its cap sides); `None` when the one piece takes them all.
+    cap_piece: Option<Vec<u32>>,
+}
+
+/// A connected piece of a group.
+struct PieceOut {
+    mesh: Mesh,
+    bounds: (DVec3, DVec3),
+    /// `None`: no volume beyond rounding (dropped as dust).
+    mass: Option<MassProperties>,
+    /// No cap triangle (set for one piece; several pieces are decided by `cap_piece`).
+    uncut: bool,
+}
+
+/// Contiguous runs of groups of about equal work (their triangles), one per thread of
+/// rayon's pool; a single run when there is too little to share.
+#[cfg(feature = "parallel")]
+fn parallel_runs(
+    groups: &[GroupKey],
+    group_sides: &[std::ops::Range<usize>],
+    sides: &[CapSide],
+    caps: &[super::caps::Cap],
+) -> Vec<std::ops::Range<usize>> {
+    /// Least work worth a second thread, in triangles.
+    const MIN_WORK: usize = 2000;
+    let threads = rayon::current_num_threads();
+    let work: Vec<usize> = groups
+        .iter()
+        .zip(group_sides)
+        .map(|(&(_, (r0, r1)), sr)| {
+            (r1 - r0) as usize
+                + sides[sr.clone()]
+                    .iter()
+                    .map(|s| caps[s.1 as usize].tris.len())
+                    .sum::<usize>()
+                + 8
+        })
+        .collect();
+    let total: usize = work.iter().sum();
+    if threads < 2 || groups.len() < 2 || total < MIN_WORK {
+        return std::iter::once(0..groups.len()).collect();
+    }
+    let k = threads.min(groups.len());
+    let mut runs = Vec::with_capacity(k);
+    let (mut start, mut acc, mut part) = (0usize, 0usize, 1usize);
+    for (g, &w) in work.iter().enumerate() {
+        acc += w;
+        if part < k && acc * k >= total * part {
+            runs.push(start..g + 1);
+            start = g + 1;
+            part += 1;
+        }
+    }
+    if start < groups.len() {
+        runs.push(start..groups.len());
+    }
+    runs
 }
 
 /// The mesh of one group under construction (see [`Cut::group_mesh`]).
@@ -612,6 +769,9 @@ pub(crate) struct Scratch {
     serial: u32,
     /// Union–find parents over the output vertices of one group.
     uf: Vec<u32>,
+    /// The parallel assembly's other workers' scratch.
+    #[cfg(feature = "parallel")]
+    spare: Vec<Scratch>,
 }
 
 impl Scratch {

@@ -190,8 +190,15 @@ impl Cut<'_> {
         needed.dedup();
         let mut caps = Vec::with_capacity(needed.len());
         let (mut fallbacks, mut failures) = (0, 0);
+        // In the parallel cut the loops are found here, in order, and triangulated on
+        // rayon's threads afterwards (the triangulation is most of a cap's work).
+        let mut jobs: Option<Vec<CapJob>> = None;
+        #[cfg(feature = "parallel")]
+        if self.options.parallel && rayon::current_num_threads() > 1 && needed.len() > 1 {
+            jobs = Some(Vec::with_capacity(needed.len()));
+        }
         for (f, k) in needed {
-            match self.cap(&mut ctx, f, k)? {
+            match self.cap(&mut ctx, f, k, jobs.as_mut())? {
                 CapOutcome::Cap(cap, fell_back) => {
                     fallbacks += usize::from(fell_back);
                     caps.push(cap);
@@ -200,6 +207,17 @@ impl Cut<'_> {
                 CapOutcome::Inconsistent => failures += 1,
             }
         }
+        #[cfg(feature = "parallel")]
+        if let Some(jobs) = jobs {
+            use rayon::prelude::*;
+            let done: Vec<(Vec<[u32; 3]>, bool)> = jobs.par_iter().map(CapJob::run).collect();
+            for (cap, (tris, fell_back)) in caps.iter_mut().zip(done) {
+                fallbacks += usize::from(fell_back);
+                cap.tris = tris;
+            }
+        }
+        #[cfg(not(feature = "parallel"))]
+        let _ = jobs;
         Ok(Caps {
             caps,
             full_cells,
@@ -208,7 +226,15 @@ impl Cut<'_> {
         })
     }
 
-    fn cap(&mut self, ctx: &mut CapCtx, f: u32, comp: u32) -> Result<CapOutcome, FractureError> {
+    /// The cap of face `f` for component `comp`. With `jobs`, its triangulation is left to
+    /// the caller: the cap comes back without triangles and its job is pushed.
+    fn cap(
+        &mut self,
+        ctx: &mut CapCtx,
+        f: u32,
+        comp: u32,
+        jobs: Option<&mut Vec<CapJob>>,
+    ) -> Result<CapOutcome, FractureError> {
         let cx = self.cx;
         let face = &cx.faces[f as usize];
         let mut directed = std::mem::take(&mut ctx.directed);
@@ -328,6 +354,23 @@ impl Cut<'_> {
             let d = self.pool.pos[p as usize] - origin;
             DVec2::new(d.dot(ax), d.dot(ay))
         }));
+        if let Some(jobs) = jobs {
+            jobs.push(CapJob {
+                pts: pts.clone(),
+                loops: idx_loops.to_vec(),
+                verts: verts.clone(),
+                capacity: n_edges + 2 * idx_loops.len(),
+            });
+            return Ok(CapOutcome::Cap(
+                Cap {
+                    face: f,
+                    comp,
+                    tris: Vec::new(),
+                    normal,
+                },
+                false,
+            ));
+        }
         // A polygon of n corners has n − 2 triangles, each hole bridged two more.
         let mut tris = Vec::with_capacity(n_edges + 2 * idx_loops.len());
         let fell_back = triangulate(pts, idx_loops, &mut tris);
@@ -343,6 +386,28 @@ impl Cut<'_> {
             },
             fell_back,
         ))
+    }
+}
+
+/// A cap's triangulation, deferred (parallel cut): its points in the face plane, its
+/// loops over them, and their pool vertices.
+struct CapJob {
+    pts: Vec<DVec2>,
+    loops: Vec<Vec<u32>>,
+    verts: Vec<u32>,
+    capacity: usize,
+}
+
+impl CapJob {
+    /// The cap's triangles over pool vertices, and whether the fallback was needed.
+    #[cfg(feature = "parallel")]
+    fn run(&self) -> (Vec<[u32; 3]>, bool) {
+        let mut tris = Vec::with_capacity(self.capacity);
+        let fell_back = triangulate(&self.pts, &self.loops, &mut tris);
+        for t in &mut tris {
+            *t = t.map(|i| self.verts[i as usize]);
+        }
+        (tris, fell_back)
     }
 }
 

@@ -78,7 +78,15 @@ pub(crate) enum Key {
 pub(crate) struct Pool {
     /// New vertices, after the welded ones.
     map: FxMap<Key, u32>,
+    /// Positions of vertices `base..`: the cut's own pool holds the welded vertices too
+    /// (`base` 0); a worker's pool (parallel cut) only its new ones, numbered from the
+    /// welded count as if they followed them.
     pub pos: Vec<DVec3>,
+    base: usize,
+    /// A worker's pool: records `keys`.
+    worker: bool,
+    /// A worker's new vertices' keys, in order of creation (for the merge).
+    keys: Vec<Key>,
 }
 
 impl Pool {
@@ -91,15 +99,46 @@ impl Pool {
         pos.clear();
         pos.reserve(n + n / 4);
         pos.extend_from_slice(welded);
-        Pool { map, pos }
+        Pool {
+            map,
+            pos,
+            base: 0,
+            worker: false,
+            keys: Vec::new(),
+        }
+    }
+
+    /// An empty worker pool whose vertices are numbered from `base` (the welded count).
+    fn worker(base: usize, mut reuse: Pool) -> Self {
+        reuse.map.clear();
+        reuse.pos.clear();
+        reuse.keys.clear();
+        reuse.base = base;
+        reuse.worker = true;
+        reuse
+    }
+
+    /// The position of vertex `id`; `welded` is the welded vertices' (which a worker
+    /// pool does not hold).
+    #[inline(always)]
+    fn position(&self, id: u32, welded: &[DVec3]) -> DVec3 {
+        let i = id as usize;
+        if i < self.base {
+            welded[i]
+        } else {
+            self.pos[i - self.base]
+        }
     }
     pub fn get(&self, key: Key) -> Option<u32> {
         self.map.get(&key).copied()
     }
     pub fn insert(&mut self, key: Key, pos: DVec3) -> u32 {
-        let id = self.pos.len() as u32;
+        let id = (self.base + self.pos.len()) as u32;
         self.map.insert(key, id);
         self.pos.push(pos);
+        if self.worker {
+            self.keys.push(key);
+        }
         id
     }
 }
@@ -203,6 +242,40 @@ pub(crate) struct Cut<'a> {
     cell_off: Vec<u32>,
     /// Taken out (a pointer move) while a triangle is clipped.
     scratch: Option<Box<ClipScratch>>,
+    /// The parallel cut's worker sinks, kept for the next call.
+    spare: Vec<Sink>,
+}
+
+/// What cutting triangles produces: the new vertices, the surface pieces, the cut
+/// segments and crossings, counters. The cut's own (taken out of [`Cut`] while triangles
+/// are cut), or a worker's over one run of triangles in the parallel cut, merged into the
+/// cut's afterwards in triangle order.
+#[derive(Default)]
+pub(crate) struct Sink {
+    pool: Pool,
+    surf: Vec<SurfTri>,
+    surf_attrs: Vec<[Attr; 3]>,
+    segs: Vec<(u32, Seg)>,
+    crossings: Vec<(u32, Crossing)>,
+    clipped: usize,
+    whole: usize,
+    degenerate: usize,
+    scratch: Option<Box<ClipScratch>>,
+}
+
+impl Sink {
+    /// Clears a (reused) sink for a worker whose new vertices are numbered from `base`.
+    #[cfg(feature = "parallel")]
+    fn reset_worker(&mut self, base: usize) {
+        self.pool = Pool::worker(base, std::mem::take(&mut self.pool));
+        self.surf.clear();
+        self.surf_attrs.clear();
+        self.segs.clear();
+        self.crossings.clear();
+        self.clipped = 0;
+        self.whole = 0;
+        self.degenerate = 0;
+    }
 }
 
 /// Storage a [`Fracturer`](super::Fracturer) keeps between calls, so that a fracture
@@ -217,6 +290,8 @@ pub(crate) struct Buffers {
     segs: Vec<(u32, Seg)>,
     crossings: Vec<(u32, Crossing)>,
     scratch: Box<ClipScratch>,
+    /// The parallel cut's worker sinks.
+    spare: Vec<Sink>,
 }
 
 /// Buffers reused across triangles.
@@ -348,6 +423,7 @@ impl<'a> Cut<'a> {
             mut segs,
             mut crossings,
             scratch,
+            spare,
         } = std::mem::take(buffers);
         surf.clear();
         surf.reserve(topo.triangles.len() + topo.triangles.len() / 4);
@@ -377,6 +453,7 @@ impl<'a> Cut<'a> {
             cell_inv_norm,
             cell_off,
             scratch: Some(scratch),
+            spare,
         })
     }
 
@@ -390,18 +467,144 @@ impl<'a> Cut<'a> {
             segs: std::mem::take(&mut self.segs),
             crossings: std::mem::take(&mut self.crossings),
             scratch: self.scratch.take().unwrap_or_default(),
+            spare: std::mem::take(&mut self.spare),
         };
     }
 
     /// Classifies every welded vertex, then copies or clips every triangle.
     pub fn run(&mut self) -> Result<(), FractureError> {
         self.locate_all()?;
+        let mut out = Sink {
+            pool: std::mem::take(&mut self.pool),
+            surf: std::mem::take(&mut self.surf),
+            surf_attrs: std::mem::take(&mut self.surf_attrs),
+            segs: std::mem::take(&mut self.segs),
+            crossings: std::mem::take(&mut self.crossings),
+            clipped: 0,
+            whole: 0,
+            degenerate: 0,
+            scratch: self.scratch.take(),
+        };
+        let result = self.run_into(&mut out);
+        self.pool = out.pool;
+        self.surf = out.surf;
+        self.surf_attrs = out.surf_attrs;
+        self.segs = out.segs;
+        self.crossings = out.crossings;
+        self.clipped += out.clipped;
+        self.whole += out.whole;
+        self.degenerate += out.degenerate;
+        self.scratch = out.scratch;
+        result
+    }
+
+    /// Cuts every triangle into `out`: in one run, or with
+    /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in contiguous
+    /// runs on rayon's threads, merged in order.
+    fn run_into(&mut self, out: &mut Sink) -> Result<(), FractureError> {
+        #[cfg(feature = "parallel")]
+        if self.options.parallel {
+            let runs = self.parallel_runs();
+            if runs.len() > 1 {
+                return self.run_parallel(out, &runs);
+            }
+        }
+        self.triangles(out, 0..self.topo.triangles.len())
+    }
+
+    /// Contiguous runs of triangles of about equal work (a clipped triangle counts as
+    /// many whole ones), one per thread; a single run when the cut is too small to share.
+    #[cfg(feature = "parallel")]
+    fn parallel_runs(&self) -> Vec<std::ops::Range<usize>> {
+        /// Work of a clipped triangle, in whole triangles (as measured on spheres).
+        const CLIP_COST: u64 = 24;
+        /// Least work worth a second thread (a few hundred microseconds).
+        const MIN_WORK: u64 = 4000;
+        let threads = rayon::current_num_threads();
+        let tris = &self.topo.triangles;
+        if threads < 2 || tris.len() < 2 {
+            return std::iter::once(0..tris.len()).collect();
+        }
+        let cell = &self.vertex_cell;
+        let cost: Vec<u64> = tris
+            .iter()
+            .map(|w| {
+                let c = w.map(|v| cell[v as usize]);
+                if c[0] == c[1] && c[1] == c[2] {
+                    1
+                } else {
+                    CLIP_COST
+                }
+            })
+            .collect();
+        let total: u64 = cost.iter().sum();
+        if total < MIN_WORK {
+            return std::iter::once(0..tris.len()).collect();
+        }
+        let k = threads.min(tris.len()) as u64;
+        let mut runs = Vec::with_capacity(k as usize);
+        let (mut start, mut acc, mut part) = (0usize, 0u64, 1u64);
+        for (t, &c) in cost.iter().enumerate() {
+            acc += c;
+            if part < k && acc * k >= total * part {
+                runs.push(start..t + 1);
+                start = t + 1;
+                part += 1;
+            }
+        }
+        if start < tris.len() {
+            runs.push(start..tris.len());
+        }
+        runs
+    }
+
+    /// The parallel cut: the first run into `out`, the others into worker sinks, merged
+    /// into `out` in run order. A worker's new vertices are numbered on their own; the
+    /// merge gives each its id in `out` (an existing one for a key seen in an earlier
+    /// run), which reproduces the sequential numbering by first appearance. Positions
+    /// depend on the key alone, so they agree bit for bit.
+    #[cfg(feature = "parallel")]
+    fn run_parallel(
+        &mut self,
+        out: &mut Sink,
+        runs: &[std::ops::Range<usize>],
+    ) -> Result<(), FractureError> {
+        use rayon::prelude::*;
+        let base = self.topo.welded_positions.len();
+        let mut workers = std::mem::take(&mut self.spare);
+        workers.resize_with(runs.len() - 1, Sink::default);
+        for w in &mut workers {
+            w.reset_worker(base);
+        }
+        let this = &*self;
+        let mut sinks: Vec<&mut Sink> = std::iter::once(out).chain(workers.iter_mut()).collect();
+        let results: Vec<Result<(), FractureError>> = sinks
+            .par_iter_mut()
+            .zip(runs.par_iter())
+            .map(|(sink, run)| this.triangles(sink, run.clone()))
+            .collect();
+        let (out, rest) = sinks
+            .split_first_mut()
+            .ok_or_else(|| FractureError::Internal("a parallel cut without runs".into()))?;
+        let mut remap = Vec::new();
+        for (result, w) in results.into_iter().zip(rest.iter_mut()) {
+            result?;
+            merge(out, w, base, &mut remap);
+        }
+        drop(sinks);
+        self.spare = workers;
+        Ok(())
+    }
+
+    /// Copies or clips triangles `run` into `out`.
+    fn triangles(&self, out: &mut Sink, run: std::ops::Range<usize>) -> Result<(), FractureError> {
         // Most triangles lie in one cell: they are decided and copied here, in one pass;
         // only the others go through the clipper.
         let topo = self.topo;
-        for (t, &w) in topo.triangles.iter().enumerate() {
+        for (t, &w) in topo.triangles[run.clone()].iter().enumerate() {
+            let t = t + run.start;
             if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
-                self.degenerate += 1;
+                out.degenerate += 1;
                 continue;
             }
             let comp = self.comp_of_tri[t];
@@ -412,22 +615,26 @@ impl<'a> Cut<'a> {
             if cells[0] == cells[1] && cells[1] == cells[2] {
                 // Convex cells: a triangle with all corners in one cell lies inside it.
                 // Welded vertices are their own pool vertices.
-                self.surf.push(SurfTri {
+                out.surf.push(SurfTri {
                     cell: cells[0],
                     comp,
                     source: t as u32,
                     v: w,
                     attr: WHOLE,
                 });
-                self.whole += 1;
+                out.whole += 1;
                 continue;
             }
-            self.clip_triangle(t as u32, w, comp, cells)?;
+            self.clip_triangle(out, t as u32, w, comp, cells)?;
         }
         Ok(())
     }
 
     fn locate_all(&mut self) -> Result<(), FractureError> {
+        #[cfg(feature = "parallel")]
+        if self.options.parallel && self.grid.len() >= 4096 && rayon::current_num_threads() > 1 {
+            return self.locate_parallel();
+        }
         // Walk in triangle order, each corner starting from a located neighbour's cell, so
         // walks are a step or two long. Each located vertex also keeps `room`, a lower
         // bound on its distance (grid units) to every plane of its cell: a corner closer
@@ -486,6 +693,51 @@ impl<'a> Cut<'a> {
                 *c = current;
             }
         }
+        self.vertex_cell = cells;
+        Ok(())
+    }
+
+    /// [`Cut::locate_all`] on rayon's threads: the welded vertices in contiguous runs (ids
+    /// follow first appearance in triangle order, so neighbours in a run are mostly
+    /// neighbours on the surface), each vertex walking from the previous one's cell, or
+    /// taking it without a plane test when it is within that vertex's room. A point's
+    /// cell is unique, so the cells are the sequential walk's.
+    #[cfg(feature = "parallel")]
+    fn locate_parallel(&mut self) -> Result<(), FractureError> {
+        use rayon::prelude::*;
+        let n = self.grid.len();
+        let runs = rayon::current_num_threads() * 4;
+        let chunk = n.div_ceil(runs).max(1);
+        let mut cells = vec![u32::MAX; n];
+        let this = &*self;
+        cells.par_chunks_mut(chunk).enumerate().try_for_each(
+            |(k, out)| -> Result<(), FractureError> {
+                let base = k * chunk;
+                let (mut current, mut prev_room, mut prev) = (0u32, 0.0f64, usize::MAX);
+                for (i, slot) in out.iter_mut().enumerate() {
+                    let v = base + i;
+                    let x = &this.grid[v];
+                    if prev != usize::MAX {
+                        let y = &this.grid[prev];
+                        let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
+                        let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
+                        let left = prev_room - dist;
+                        if left > 0.0 {
+                            *slot = current;
+                            prev_room = left * SHRINK;
+                            prev = v;
+                            continue;
+                        }
+                    }
+                    let (c, r) = this.locate(x, current)?;
+                    current = c;
+                    *slot = c;
+                    prev_room = r;
+                    prev = v;
+                }
+                Ok(())
+            },
+        )?;
         self.vertex_cell = cells;
         Ok(())
     }
@@ -585,15 +837,16 @@ impl<'a> Cut<'a> {
     /// cell it meets.
     #[inline(never)]
     fn clip_triangle(
-        &mut self,
+        &self,
+        out: &mut Sink,
         t: u32,
         w: [u32; 3],
         comp: u32,
         cells: [u32; 3],
     ) -> Result<(), FractureError> {
         let orig = self.mesh.indices[t as usize];
-        self.clipped += 1;
-        let mut sc = self.scratch.take().unwrap_or_default();
+        out.clipped += 1;
+        let mut sc = out.scratch.take().unwrap_or_default();
         let x = w.map(|v| self.grid[v as usize]);
         let mut vals = std::mem::take(&mut sc.vals);
         vals.clear();
@@ -662,7 +915,7 @@ impl<'a> Cut<'a> {
                     }
                 }
             }
-            self.emit(&mut ctx, c, comp, orig, &pv, &sup, &mut sc)?;
+            self.emit(out, &mut ctx, c, comp, orig, &pv, &sup, &mut sc)?;
             sc.pv = pv;
             sc.sup = sup;
         }
@@ -672,7 +925,7 @@ impl<'a> Cut<'a> {
         sc.plane_slot = ctx.plane_slot;
         sc.tri_points = ctx.tri_points;
         sc.edge_points = ctx.edge_points;
-        self.scratch = Some(sc);
+        out.scratch = Some(sc);
         Ok(())
     }
 
@@ -905,7 +1158,8 @@ impl<'a> Cut<'a> {
     /// Turns a clipped polygon into pool vertices, surface triangles and cut segments.
     #[allow(clippy::too_many_arguments)]
     fn emit(
-        &mut self,
+        &self,
+        out: &mut Sink,
         ctx: &mut TriCtx,
         c: u32,
         comp: u32,
@@ -923,7 +1177,7 @@ impl<'a> Cut<'a> {
         attrs.clear();
         points.clear();
         for &v in pv {
-            let (id, attr) = self.vertex(ctx, v, orig, comp)?;
+            let (id, attr) = self.vertex(out, ctx, v, orig, comp)?;
             ids.push(id);
             attrs.push(attr);
         }
@@ -932,18 +1186,19 @@ impl<'a> Cut<'a> {
             let [a, b, cc] = ctx.w.map(|v| self.topo.welded_positions[v as usize]);
             (b - a).cross(cc - a)
         };
-        points.extend(ids.iter().map(|&i| self.pool.pos[i as usize]));
+        let welded = &self.topo.welded_positions;
+        points.extend(ids.iter().map(|&i| out.pool.position(i, welded)));
         let mut ears = std::mem::take(&mut sc.ears);
         convex_ears(&points, tri_normal, &mut ears, &mut sc.ear_idx);
         for &[i, j, k] in &ears {
-            self.surf.push(SurfTri {
+            out.surf.push(SurfTri {
                 cell: c,
                 comp,
                 source: ctx.t,
                 v: [ids[i], ids[j], ids[k]],
-                attr: self.surf_attrs.len() as u32,
+                attr: out.surf_attrs.len() as u32,
             });
-            self.surf_attrs.push([attrs[i], attrs[j], attrs[k]]);
+            out.surf_attrs.push([attrs[i], attrs[j], attrs[k]]);
         }
         sc.ears = ears;
         // Cut segments, recorded by the face's front cell.
@@ -971,7 +1226,7 @@ impl<'a> Cut<'a> {
             };
             if self.cx.faces[face as usize].front == c {
                 let j = (i + 1) % pv.len();
-                self.segs.push((
+                out.segs.push((
                     face,
                     Seg {
                         from: ids[i],
@@ -989,7 +1244,8 @@ impl<'a> Cut<'a> {
 
     /// The pool vertex of a polygon vertex, created (with its crossing record) on first use.
     fn vertex(
-        &mut self,
+        &self,
+        out: &mut Sink,
         ctx: &mut TriCtx,
         v: PV,
         orig: [u32; 3],
@@ -1012,7 +1268,7 @@ impl<'a> Cut<'a> {
                 }
                 let (a, b) = (ctx.w[i], ctx.w[j]);
                 let key = Key::Edge(a.min(b), a.max(b), plane);
-                if let Some(id) = self.pool.get(key) {
+                if let Some(id) = out.pool.get(key) {
                     ctx.edge_points.push((k, plane, id));
                     return Ok((id, attr));
                 }
@@ -1026,7 +1282,7 @@ impl<'a> Cut<'a> {
                     self.topo.welded_positions[lo as usize],
                     self.topo.welded_positions[hi as usize],
                 );
-                let id = self.pool.insert(key, pa + (pb - pa) * t);
+                let id = out.pool.insert(key, pa + (pb - pa) * t);
                 ctx.edge_points.push((k, plane, id));
                 Ok((id, attr))
             }
@@ -1043,14 +1299,14 @@ impl<'a> Cut<'a> {
                 let mut order = [0usize, 1, 2];
                 order.sort_unstable_by_key(|&k| ctx.w[k]);
                 let key = Key::Tri(order.map(|k| ctx.w[k]), edge);
-                let id = match self.pool.get(key) {
+                let id = match out.pool.get(key) {
                     Some(id) => id,
                     None => {
                         let (sp, sq) = (order.map(|k| pv.f[k]), order.map(|k| qv.f[k]));
                         let b = tri_point_barycentric_f(sp, sq);
                         let [a, bb, c] =
                             order.map(|k| self.topo.welded_positions[ctx.w[k] as usize]);
-                        self.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
+                        out.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
                     }
                 };
                 ctx.tri_points.push((edge, id));
@@ -1063,7 +1319,7 @@ impl<'a> Cut<'a> {
                 let along = (0..3).map(|k| line[k] * (vb[k] - va[k])).sum::<f64>();
                 let s_line: i8 = if along > 0.0 { 1 } else { -1 };
                 let delta = -(s_line * den);
-                self.crossings.push((
+                out.crossings.push((
                     edge,
                     Crossing {
                         pool: id,
@@ -1108,6 +1364,60 @@ impl<'a> Cut<'a> {
         let w = self.placement.to_world(p);
         self.pool.insert(Key::Corner(v), w)
     }
+}
+
+/// Appends worker `w`'s output to `out` (see [`Cut::run_parallel`]); `base` is the welded
+/// vertex count, `remap` scratch.
+#[cfg(feature = "parallel")]
+fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
+    remap.clear();
+    for (&key, &pos) in w.pool.keys.iter().zip(&w.pool.pos) {
+        let id = match out.pool.get(key) {
+            Some(id) => id,
+            None => out.pool.insert(key, pos),
+        };
+        remap.push(id);
+    }
+    let map = |id: u32| {
+        if (id as usize) < base {
+            id
+        } else {
+            remap[id as usize - base]
+        }
+    };
+    let attr_base = out.surf_attrs.len() as u32;
+    out.surf.extend(w.surf.iter().map(|t| SurfTri {
+        v: t.v.map(map),
+        attr: if t.attr == WHOLE {
+            WHOLE
+        } else {
+            t.attr + attr_base
+        },
+        ..*t
+    }));
+    out.surf_attrs.extend_from_slice(&w.surf_attrs);
+    out.segs.extend(w.segs.iter().map(|&(f, s)| {
+        (
+            f,
+            Seg {
+                from: map(s.from),
+                to: map(s.to),
+                comp: s.comp,
+            },
+        )
+    }));
+    out.crossings.extend(w.crossings.iter().map(|&(e, c)| {
+        (
+            e,
+            Crossing {
+                pool: map(c.pool),
+                ..c
+            },
+        )
+    }));
+    out.clipped += w.clipped;
+    out.whole += w.whole;
+    out.degenerate += w.degenerate;
 }
 
 fn on_plane(v: PV, r: u32) -> bool {

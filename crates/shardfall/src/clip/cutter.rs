@@ -18,6 +18,12 @@ pub struct FractureOptions {
     pub density: f64,
     /// Metres per UV unit of the planar projection on caps. Default 1.
     pub uv_scale: f64,
+    /// Cut on rayon's thread pool: the triangles split in contiguous runs, the caps'
+    /// triangulations and the fragments' assembly shared out, all merged in the
+    /// sequential order, so the output is the same, bit for bit. Default `false` (the
+    /// calling thread only: engines that schedule their own threads keep control).
+    /// Without the `parallel` feature (default on) this is ignored.
+    pub parallel: bool,
 }
 
 impl Default for FractureOptions {
@@ -25,6 +31,7 @@ impl Default for FractureOptions {
         FractureOptions {
             density: 1.0,
             uv_scale: 1.0,
+            parallel: false,
         }
     }
 }
@@ -34,6 +41,13 @@ impl FractureOptions {
     #[must_use]
     pub fn with_density(mut self, density: f64) -> Self {
         self.density = density;
+        self
+    }
+
+    /// These options with the parallel cut on or off (see [`FractureOptions::parallel`]).
+    #[must_use]
+    pub fn with_parallel(mut self, parallel: bool) -> Self {
+        self.parallel = parallel;
         self
     }
 }
@@ -209,6 +223,19 @@ impl Fracturer {
         placement: &Placement,
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
+        super::crew::awake(options.parallel, || {
+            self.fracture_here(mesh, pattern, placement, options)
+        })
+    }
+
+    /// [`Fracturer::fracture`] on this thread (the crew, if any, awake).
+    fn fracture_here(
+        &mut self,
+        mesh: &Mesh,
+        pattern: &Pattern,
+        placement: &Placement,
+        options: &FractureOptions,
+    ) -> Result<FragmentSet, FractureError> {
         check_inputs(placement, options)?;
         let t0 = std::time::Instant::now();
         mesh.validate()?;
@@ -274,12 +301,34 @@ impl Fracturer {
         placement: &Placement,
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
+        super::crew::awake(options.parallel, || {
+            self.fracture_prepared_here(prepared, pattern, placement, options)
+        })
+    }
+
+    /// [`Fracturer::fracture_prepared`] on this thread (the crew, if any, awake).
+    fn fracture_prepared_here(
+        &mut self,
+        prepared: &PreparedMesh,
+        pattern: &Pattern,
+        placement: &Placement,
+        options: &FractureOptions,
+    ) -> Result<FragmentSet, FractureError> {
         check_inputs(placement, options)?;
         let t0 = std::time::Instant::now();
+        // Vertices this far apart in grid units cannot round to one grid point (each moves
+        // by at most √3/2 < 1).
+        let apart = prepared.separation / placement.scale * GRID >= 4.0;
         let Some((closed, grid)) = prepared.closed.as_ref().and_then(|closed| {
-            snap_welded(&prepared.topo.welded_positions, placement).map(|grid| (closed, grid))
+            snap_welded(
+                &prepared.topo.welded_positions,
+                placement,
+                apart,
+                options.parallel,
+            )
+            .map(|grid| (closed, grid))
         }) else {
-            return self.fracture(&prepared.mesh, pattern, placement, options);
+            return self.fracture_here(&prepared.mesh, pattern, placement, options);
         };
         let t1 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
@@ -405,6 +454,9 @@ pub struct PreparedMesh {
     /// `None` when the mesh is not closed by exact position (it may still be closed once
     /// snapped to the grid: such meshes take the one-shot path).
     closed: Option<Closed>,
+    /// A lower bound on the distance between any two welded vertices (see
+    /// [`separation`]): a placement whose grid is finer than it cannot snap two together.
+    separation: f64,
 }
 
 impl std::fmt::Debug for PreparedMesh {
@@ -428,10 +480,12 @@ impl PreparedMesh {
         mesh.validate()?;
         let topo = weld_exact(mesh);
         let closed = topo.closed_analysis().map(|a| Closed::of(&topo, a));
+        let separation = separation(&topo.welded_positions);
         Ok(PreparedMesh {
             mesh: mesh.clone(),
             topo,
             closed,
+            separation,
         })
     }
 
@@ -592,11 +646,75 @@ fn snap(q: glam::DVec3) -> Coord {
     [round(q.x * GRID), round(q.y * GRID), round(q.z * GRID)]
 }
 
+/// A lower bound on the distance between any two of `points` (distinct): pairs closer
+/// than `h`, a millionth of the bounds' diagonal, are found by a sweep along x and the
+/// least of their distances is the bound; with none, `h` is. 0 (no bound) for fewer than
+/// two points, non-finite ones, or when many share a coordinate (a grid of vertices in a
+/// plane of constant x): the sweep gives up rather than compare them all.
+fn separation(points: &[glam::DVec3]) -> f64 {
+    if points.len() < 2 {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (points[0], points[0]);
+    for &p in points {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let h = (hi - lo).length() * 1e-6;
+    if !h.is_finite() || h <= 0.0 {
+        return 0.0;
+    }
+    let mut by_x: Vec<(f64, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.x, i as u32))
+        .collect();
+    by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    /// Comparisons per point before the sweep gives up.
+    const CROWD: usize = 32;
+    let mut best = h;
+    for (i, &(x, a)) in by_x.iter().enumerate() {
+        for (k, &(y, b)) in by_x[i + 1..].iter().enumerate() {
+            if y - x >= best {
+                break;
+            }
+            if k == CROWD {
+                return 0.0;
+            }
+            best = best.min(points[a as usize].distance(points[b as usize]));
+        }
+    }
+    // Rounding of the distances above: far below the margin the caller keeps.
+    best * (1.0 - 1e-9)
+}
+
 /// The grid points of a prepared mesh's welded vertices, when the grid welds none of
 /// them together and the mesh fits the box; `None` otherwise (the caller falls back to
-/// [`weld_on_grid`], which then finds the same weld or the same error).
-fn snap_welded(welded: &[glam::DVec3], placement: &Placement) -> Option<Vec<Coord>> {
+/// [`weld_on_grid`], which then finds the same weld or the same error). With `apart`
+/// (the vertices are known to be further apart than the grid can merge) no table is
+/// needed; with `parallel` too, the points are computed on rayon's threads.
+fn snap_welded(
+    welded: &[glam::DVec3],
+    placement: &Placement,
+    apart: bool,
+    parallel: bool,
+) -> Option<Vec<Coord>> {
     let limit = BOX_UNITS * 0.999;
+    if apart {
+        let one = |p: &glam::DVec3| {
+            let q = placement.to_pattern(*p);
+            let e = q.abs().max_element();
+            // NaN fails this test too.
+            (e < limit).then(|| snap(q))
+        };
+        #[cfg(feature = "parallel")]
+        if parallel && welded.len() >= 4096 {
+            use rayon::prelude::*;
+            return welded.par_iter().map(one).collect();
+        }
+        let _ = parallel;
+        return welded.iter().map(one).collect();
+    }
     let mut extent: f64 = 0.0;
     let n = welded.len();
     let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();

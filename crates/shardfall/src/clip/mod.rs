@@ -11,6 +11,7 @@
 mod assemble;
 mod caps;
 mod complex;
+mod crew;
 mod cut;
 mod cutter;
 pub(crate) mod triangulate;

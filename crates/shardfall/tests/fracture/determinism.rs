@@ -179,3 +179,66 @@ fn prepared_mesh_matches_the_one_shot_cut() {
     let b = PreparedMesh::new(&nan).unwrap_err();
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
 }
+
+/// The parallel cut (`FractureOptions::parallel`) gives the sequential bytes and stats:
+/// triangles split in runs whose new vertices are renumbered in the merge, caps
+/// triangulated apart, groups assembled apart. Run in a pool of three threads, so the
+/// work is split even on a one-core machine, on meshes large enough to be shared out:
+/// spheres, a torus, two disjoint parts (several components), concrete and wood, and the
+/// bunny and the building from `../shared/data` when present.
+#[test]
+fn parallel_cut_gives_the_sequential_bytes() {
+    use shardfall::mesh::primitives::{box_at, icosphere, union_of_disjoint};
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    let mut meshes = vec![
+        ("icosphere", icosphere(5, 1.0)),
+        ("torus", Solid::Torus(0.35, 48, 64).mesh()),
+        (
+            "two parts",
+            union_of_disjoint(&[
+                icosphere(4, 0.5),
+                box_at(DVec3::new(0.6, -0.4, -0.4), DVec3::new(1.4, 0.4, 0.4)),
+            ]),
+        ),
+    ];
+    for name in ["stanford-bunny-closed.obj", "building.ply"] {
+        if let Some(path) = shardfall_testkit::require_data(&format!("meshes/{name}")) {
+            meshes.push((name, shardfall::mesh::io::load_merged(&path).unwrap()));
+        }
+    }
+    let patterns = [
+        Pattern::concrete(16, 7, SitePacking::Uniform).unwrap(),
+        Pattern::concrete(64, 3, SitePacking::Centered { strength: 1.0 }).unwrap(),
+        Pattern::wood(32, 5).unwrap(),
+    ];
+    let mut sequential = Fracturer::new();
+    let mut parallel = Fracturer::new();
+    let options_par = options().with_parallel(true);
+    for (name, mesh) in &meshes {
+        let (lo, hi) = mesh.bounds().unwrap();
+        let (centre, diag) = ((lo + hi) * 0.5, (hi - lo).length());
+        for (pi, pattern) in patterns.iter().enumerate() {
+            for (seed, at, radius) in [
+                (7, centre, 0.25 * diag),
+                (3, lo + (hi - lo) * 0.3, 0.4 * diag),
+            ] {
+                let placement = Placement::random(seed, at, radius);
+                let a = sequential
+                    .fracture(mesh, pattern, &placement, &options())
+                    .unwrap();
+                let b = pool
+                    .install(|| parallel.fracture(mesh, pattern, &placement, &options_par))
+                    .unwrap();
+                assert_eq!(
+                    set_digest(&a),
+                    set_digest(&b),
+                    "{name}, pattern {pi}, seed {seed}"
+                );
+                assert_eq!(sequential.last_stats(), parallel.last_stats(), "{name}");
+            }
+        }
+    }
+}
