@@ -130,9 +130,8 @@ fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
             .filter(|f| inside[f.fix().index()])
             .map(ids_of)
             .collect();
-        if exact_boundary(loops, &tris) {
-            return Some(tris);
-        }
+        debug_assert!(exact_boundary(loops, &tris));
+        return Some(tris);
     }
     let mut tris = Vec::new();
     for face in t.inner_faces() {
@@ -151,19 +150,33 @@ fn cdt(pts: &[DVec2], loops: &[Vec<u32>]) -> Option<Vec<[u32; 3]>> {
 }
 
 /// Faces (by index) reached from the left side of every loop edge without crossing a
-/// constraint edge; `None` when the flood reaches the outer face.
+/// constraint edge, when their directed boundary is exactly the loops ([`exact_boundary`]);
+/// `None` when the flood reaches the outer face or the boundary differs.
+///
+/// The boundary check is made on the edges of `t`, which hold every loop edge (a vertex pair
+/// has at most one edge): per undirected edge, the signed count of the loops' uses must
+/// equal the flooded faces'. A face's edge that is not a constraint has a flooded face on
+/// both sides (the flood crossed it), so it cancels and only constraint edges are counted.
 fn flood_inside(
     t: &ConstrainedDelaunayTriangulation<Point2<f64>>,
     handles: &[spade::handles::FixedVertexHandle],
     loops: &[Vec<u32>],
 ) -> Option<Vec<bool>> {
+    // Directed edge `2u` counts +1 on undirected edge `u`, its reverse `2u + 1` counts −1.
+    let sign = |e: usize| 1 - 2 * (e & 1) as i32;
+    let mut net = vec![0i32; t.num_undirected_edges()];
     let mut inside = vec![false; t.num_all_faces()];
     let mut stack = Vec::new();
+    let mut loop_edges = Vec::with_capacity(loops.iter().map(Vec::len).sum());
     for l in loops {
         let n = l.len();
         for k in 0..n {
             let (a, b) = (handles[l[k] as usize], handles[l[(k + 1) % n] as usize]);
-            let face = t.get_edge_from_neighbors(a, b)?.face().as_inner()?;
+            let edge = t.get_edge_from_neighbors(a, b)?;
+            let e = edge.fix().index();
+            net[e >> 1] += sign(e);
+            loop_edges.push(e >> 1);
+            let face = edge.face().as_inner()?;
             let i = face.fix().index();
             if !inside[i] {
                 inside[i] = true;
@@ -174,6 +187,8 @@ fn flood_inside(
     while let Some(face) = stack.pop() {
         for e in face.adjacent_edges() {
             if e.is_constraint_edge() {
+                let e = e.fix().index();
+                net[e >> 1] -= sign(e);
                 continue;
             }
             let next = e.rev().face().as_inner()?;
@@ -184,7 +199,8 @@ fn flood_inside(
             }
         }
     }
-    Some(inside)
+    // Every constraint edge is a loop edge, so only those can be off.
+    loop_edges.iter().all(|&u| net[u] == 0).then_some(inside)
 }
 
 /// The directed boundary of `tris` equals the loops exactly.
@@ -425,5 +441,136 @@ mod tests {
         let mut out = Vec::new();
         triangulate(&pts, &[vec![0, 1, 2, 3]], &mut out);
         assert_eq!(out.len(), 2);
+    }
+
+    fn regular(n: usize, r: f64, cw: bool) -> Vec<DVec2> {
+        (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                let a = if cw { -a } else { a };
+                DVec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect()
+    }
+
+    /// Triangulates, checks the boundary and the area, and returns whether it fell back.
+    fn check(pts: &[DVec2], loops: &[Vec<u32>], area_expected: f64) -> bool {
+        let mut out = Vec::new();
+        let fell = triangulate(pts, loops, &mut out);
+        assert!(exact_boundary(loops, &out), "boundary differs");
+        let a = area(pts, &out);
+        assert!(
+            (a - area_expected).abs() < 1e-9 * area_expected.abs().max(1.0),
+            "{a}"
+        );
+        fell
+    }
+
+    #[test]
+    fn co_circular_polygon() {
+        let pts = regular(64, 1.0, false);
+        let l: Vec<u32> = (0..64).collect();
+        let expected = signed_area(&pts, &l);
+        assert!(!check(&pts, std::slice::from_ref(&l), expected));
+        // The constrained Delaunay path too, not only the convex fan.
+        let tris = cdt(&pts, std::slice::from_ref(&l)).unwrap();
+        assert_eq!(tris.len(), 62);
+        assert!(exact_boundary(std::slice::from_ref(&l), &tris));
+        assert!((area(&pts, &tris) - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn co_circular_polygon_with_co_circular_hole() {
+        let mut pts = regular(64, 2.0, false);
+        pts.extend(regular(16, 1.0, true));
+        let loops = vec![(0..64).collect::<Vec<u32>>(), (64..80).collect()];
+        let expected = signed_area(&pts, &loops[0]) + signed_area(&pts, &loops[1]);
+        assert!(!check(&pts, &loops, expected));
+        // 64 + 16 vertices, no vertex added: 64 + 16 triangles around one hole.
+        let tris = cdt(&pts, &loops).unwrap();
+        assert_eq!(tris.len(), 80);
+    }
+
+    #[test]
+    fn edge_through_another_loop_vertex_falls_back() {
+        // The hole touches the outer edge 0→1 at vertex 4: that constraint would be split.
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(4.0, 0.0),
+            DVec2::new(4.0, 4.0),
+            DVec2::new(0.0, 4.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(3.0, 1.0),
+        ];
+        let loops = vec![vec![0, 1, 2, 3], vec![4, 5, 6]];
+        assert!(cdt(&pts, &loops).is_none());
+        assert!(check(&pts, &loops, 15.0));
+    }
+
+    #[test]
+    fn duplicate_points_fall_back() {
+        // Two squares pinched at one corner, given twice (indices 2 and 6).
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(2.0, 2.0),
+            DVec2::new(4.0, 2.0),
+            DVec2::new(4.0, 4.0),
+            DVec2::new(2.0, 4.0),
+            DVec2::new(2.0, 2.0),
+            DVec2::new(0.0, 2.0),
+        ];
+        let loops = vec![(0..8).collect::<Vec<u32>>()];
+        assert!(cdt(&pts, &loops).is_none());
+        assert!(check(&pts, &loops, 8.0));
+    }
+
+    #[test]
+    fn doubled_loop_is_not_triangulated_once() {
+        // Both loops' edges are constraints and the flood stays inside, but the boundary
+        // counts every edge twice: the CDT must not return the square once.
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(2.0, 1.0),
+            DVec2::new(1.0, 0.5),
+        ];
+        let loops = vec![vec![0, 1, 2, 3], vec![0, 1, 2, 3]];
+        assert!(cdt(&pts, &loops).is_none());
+        let expected = 2.0 * signed_area(&pts, &loops[0]);
+        assert!(check(&pts, &loops, expected));
+    }
+
+    #[test]
+    fn degenerate_input_does_not_panic() {
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(1.0, 1.0),
+        ];
+        let mut out = Vec::new();
+        // Collinear, repeated index, too short, empty.
+        for loops in [
+            vec![vec![0, 1, 2]],
+            vec![vec![0, 1, 1, 3]],
+            vec![vec![0, 3]],
+            vec![vec![0]],
+            vec![vec![]],
+        ] {
+            out.clear();
+            triangulate(&pts, &loops, &mut out);
+        }
+        // Not finite: the fallback, never a panic.
+        let bad = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(f64::NAN, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.5, 0.2),
+        ];
+        assert!(cdt(&bad, &[vec![0, 1, 2, 3]]).is_none());
+        out.clear();
+        assert!(triangulate(&bad, &[vec![0, 1, 2, 3]], &mut out));
     }
 }
