@@ -235,20 +235,19 @@ impl Cut<'_> {
             let runs = parallel_runs(groups, group_sides, sides, caps);
             if runs.len() > 1 {
                 use rayon::prelude::*;
+                // One scratch per thread of the pool (its arrays stay warm in that
+                // thread's cache), taken by the runs that thread executes.
                 let mut spare = std::mem::take(&mut scratch.spare);
-                spare.resize_with(runs.len() - 1, Scratch::default);
-                let mut scratches: Vec<&mut Scratch> = std::iter::once(&mut *scratch)
-                    .chain(spare.iter_mut())
-                    .collect();
-                let outs: Vec<Vec<GroupOut>> = scratches
-                    .par_iter_mut()
-                    .zip(runs.par_iter())
-                    .map(|(sc, run)| {
+                spare.resize_with(rayon::current_num_threads(), Default::default);
+                let outs: Vec<Vec<GroupOut>> = runs
+                    .par_iter()
+                    .map(|run| {
+                        let i = rayon::current_thread_index().unwrap_or(0) % spare.len();
+                        let mut sc = spare[i].lock().unwrap_or_else(|e| e.into_inner());
                         sc.prepare(pool, orig);
-                        run.clone().map(|g| one(sc, g)).collect()
+                        run.clone().map(|g| one(&mut sc, g)).collect()
                     })
                     .collect();
-                drop(scratches);
                 scratch.spare = spare;
                 return outs.into_iter().flatten().collect();
             }
@@ -521,7 +520,7 @@ struct PieceOut {
     uncut: bool,
 }
 
-/// Contiguous runs of groups of about equal work (their triangles), one per thread of
+/// Contiguous runs of groups of about equal work (their triangles), a few per thread of
 /// rayon's pool; a single run when there is too little to share.
 #[cfg(feature = "parallel")]
 fn parallel_runs(
@@ -549,7 +548,9 @@ fn parallel_runs(
     if threads < 2 || groups.len() < 2 || total < MIN_WORK {
         return std::iter::once(0..groups.len()).collect();
     }
-    let k = threads.min(groups.len());
+    // Several runs per thread: a thread the machine stalls holds up only a small one
+    // while the others take the rest.
+    let k = (threads * super::cut::RUNS_PER_THREAD).min(groups.len());
     let mut runs = Vec::with_capacity(k);
     let (mut start, mut acc, mut part) = (0usize, 0usize, 1usize);
     for (g, &w) in work.iter().enumerate() {
@@ -769,9 +770,9 @@ pub(crate) struct Scratch {
     serial: u32,
     /// Union–find parents over the output vertices of one group.
     uf: Vec<u32>,
-    /// The parallel assembly's other workers' scratch.
+    /// The parallel assembly's scratch, one per thread of rayon's pool.
     #[cfg(feature = "parallel")]
-    spare: Vec<Scratch>,
+    spare: Vec<std::sync::Mutex<Scratch>>,
 }
 
 impl Scratch {

@@ -168,6 +168,10 @@ pub(crate) struct SurfTri {
 const GROW: f64 = 1.0 + 1e-9;
 const SHRINK: f64 = 1.0 - 1e-9;
 
+/// Runs of work per thread in the parallel cut's shared stages.
+#[cfg(feature = "parallel")]
+pub(crate) const RUNS_PER_THREAD: usize = 4;
+
 /// Component of an input triangle left out of the cut (one of a reversed pair).
 pub(crate) const DROPPED: u32 = u32::MAX;
 
@@ -513,7 +517,7 @@ impl<'a> Cut<'a> {
     }
 
     /// Contiguous runs of triangles of about equal work (a clipped triangle counts as
-    /// many whole ones), one per thread; a single run when the cut is too small to share.
+    /// many whole ones), a few per thread; a single run when the cut is too small to share.
     #[cfg(feature = "parallel")]
     fn parallel_runs(&self) -> Vec<std::ops::Range<usize>> {
         /// Work of a clipped triangle, in whole triangles (as measured on spheres).
@@ -541,7 +545,9 @@ impl<'a> Cut<'a> {
         if total < MIN_WORK {
             return std::iter::once(0..tris.len()).collect();
         }
-        let k = threads.min(tris.len()) as u64;
+        // Several runs per thread: a thread the machine stalls holds up only a small one
+        // while the others take the rest.
+        let k = (threads * RUNS_PER_THREAD).min(tris.len()) as u64;
         let mut runs = Vec::with_capacity(k as usize);
         let (mut start, mut acc, mut part) = (0usize, 0u64, 1u64);
         for (t, &c) in cost.iter().enumerate() {
