@@ -646,11 +646,15 @@ fn snap(q: glam::DVec3) -> Coord {
     [round(q.x * GRID), round(q.y * GRID), round(q.z * GRID)]
 }
 
+/// The direction of [`separation`]'s sweep (normalised there).
+const SWEEP: glam::DVec3 = glam::DVec3::new(0.5773, 0.6396, -0.5076);
+
 /// A lower bound on the distance between any two of `points` (distinct): pairs closer
-/// than `h`, a millionth of the bounds' diagonal, are found by a sweep along x and the
-/// least of their distances is the bound; with none, `h` is. 0 (no bound) for fewer than
-/// two points, non-finite ones, or when many share a coordinate (a grid of vertices in a
-/// plane of constant x): the sweep gives up rather than compare them all.
+/// than `h`, a millionth of the bounds' diagonal, are found by a sweep along a direction
+/// no mesh is likely to be aligned with (projections on a unit vector are never further
+/// apart than the points) and the least of their distances is the bound; with none, `h`
+/// is. 0 (no bound) for fewer than two points, non-finite ones, or when many points
+/// project close together: the sweep gives up rather than compare them all.
 fn separation(points: &[glam::DVec3]) -> f64 {
     if points.len() < 2 {
         return 0.0;
@@ -664,10 +668,11 @@ fn separation(points: &[glam::DVec3]) -> f64 {
     if !h.is_finite() || h <= 0.0 {
         return 0.0;
     }
+    let dir = SWEEP.normalize();
     let mut by_x: Vec<(f64, u32)> = points
         .iter()
         .enumerate()
-        .map(|(i, p)| (p.x, i as u32))
+        .map(|(i, p)| (p.dot(dir), i as u32))
         .collect();
     by_x.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
     /// Comparisons per point before the sweep gives up.
@@ -795,4 +800,71 @@ fn grid_slot(g: &Coord, bits: u32) -> usize {
             .rotate_left(42)
             .wrapping_mul(0x1656_67b1_9e37_79f9);
     ((h ^ (h >> 29)).wrapping_mul(0xbf58_476d_1ce4_e5b9) >> (64 - bits)) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::separation;
+    use glam::DVec3;
+
+    /// The bound never exceeds the closest pair's distance, and finds it when it is below
+    /// a millionth of the diagonal.
+    #[test]
+    fn separation_is_a_lower_bound() {
+        let mut rng = crate::math::rng::Rng::new(5);
+        for case in 0..50 {
+            let n = 2 + case * 7;
+            let mut pts: Vec<DVec3> = (0..n)
+                .map(|_| DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 10.0)
+                .collect();
+            if case % 3 == 0 {
+                // A pair far closer than the diagonal's millionth.
+                let p = pts[0] + DVec3::new(3e-9, -2e-9, 1e-9);
+                pts.push(p);
+            }
+            let mut closest = f64::INFINITY;
+            for i in 0..pts.len() {
+                for j in i + 1..pts.len() {
+                    closest = closest.min(pts[i].distance(pts[j]));
+                }
+            }
+            let s = separation(&pts);
+            assert!(s > 0.0 && s <= closest, "case {case}: {s} > {closest}");
+            if case % 3 == 0 {
+                assert!(s >= closest * (1.0 - 1e-6), "case {case}: {s} vs {closest}");
+            }
+        }
+    }
+
+    /// Symmetric and grid meshes (many vertices sharing a coordinate) get a bound; many
+    /// points projecting together (a crowd far finer than the bounds) none rather than a
+    /// quadratic sweep; fewer than two points or a NaN: none either.
+    #[test]
+    fn separation_gives_up_on_crowds_and_bad_input() {
+        let wall: Vec<DVec3> = (0..40)
+            .flat_map(|i| (0..40).map(move |j| DVec3::new(1.0, f64::from(i), f64::from(j))))
+            .collect();
+        // No pair closer than the diagonal's millionth: that is the bound.
+        let h = 39f64.hypot(39.0) * 1e-6;
+        assert!((separation(&wall) - h).abs() < 1e-12);
+        // Close points along a line: found, the bound is their spacing.
+        let line: Vec<DVec3> = (0..100)
+            .map(|i| DVec3::splat(f64::from(i) * 1e-9))
+            .chain([DVec3::ONE])
+            .collect();
+        let s = separation(&line);
+        assert!(s > 0.0 && s <= 3f64.sqrt() * 1e-9);
+        // A grid in a plane across the sweep: every point projects alike.
+        let d = super::SWEEP.normalize();
+        let u = d.any_orthonormal_vector();
+        let v = d.cross(u);
+        let across: Vec<DVec3> = (0..40)
+            .flat_map(|i| (0..40).map(move |j| u * f64::from(i) + v * f64::from(j)))
+            .collect();
+        assert_eq!(separation(&across), 0.0);
+        assert_eq!(separation(&[DVec3::ONE]), 0.0);
+        assert_eq!(separation(&[DVec3::ZERO, DVec3::splat(f64::NAN)]), 0.0);
+        let icosphere = crate::mesh::primitives::icosphere(4, 1.0);
+        assert!(separation(&icosphere.positions) > 0.0);
+    }
 }
