@@ -530,41 +530,24 @@ fn parallel_runs(
     caps: &[super::caps::Cap],
 ) -> Vec<std::ops::Range<usize>> {
     /// Least work worth a second thread, in triangles.
-    const MIN_WORK: usize = 2000;
+    const MIN_WORK: u64 = 2000;
     let threads = rayon::current_num_threads();
-    let work: Vec<usize> = groups
+    let work: Vec<u64> = groups
         .iter()
         .zip(group_sides)
         .map(|(&(_, (r0, r1)), sr)| {
-            (r1 - r0) as usize
-                + sides[sr.clone()]
-                    .iter()
-                    .map(|s| caps[s.1 as usize].tris.len())
-                    .sum::<usize>()
-                + 8
+            let cap_tris: usize = sides[sr.clone()]
+                .iter()
+                .map(|s| caps[s.1 as usize].tris.len())
+                .sum();
+            u64::from(r1 - r0) + cap_tris as u64 + 8
         })
         .collect();
-    let total: usize = work.iter().sum();
+    let total: u64 = work.iter().sum();
     if threads < 2 || groups.len() < 2 || total < MIN_WORK {
         return std::iter::once(0..groups.len()).collect();
     }
-    // Several runs per thread: a thread the machine stalls holds up only a small one
-    // while the others take the rest.
-    let k = (threads * super::cut::RUNS_PER_THREAD).min(groups.len());
-    let mut runs = Vec::with_capacity(k);
-    let (mut start, mut acc, mut part) = (0usize, 0usize, 1usize);
-    for (g, &w) in work.iter().enumerate() {
-        acc += w;
-        if part < k && acc * k >= total * part {
-            runs.push(start..g + 1);
-            start = g + 1;
-            part += 1;
-        }
-    }
-    if start < groups.len() {
-        runs.push(start..groups.len());
-    }
-    runs
+    super::cut::balanced_runs(&work, threads * super::cut::RUNS_PER_THREAD)
 }
 
 /// The mesh of one group under construction (see [`Cut::group_mesh`]).

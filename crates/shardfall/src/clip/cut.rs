@@ -545,23 +545,7 @@ impl<'a> Cut<'a> {
         if total < MIN_WORK {
             return std::iter::once(0..tris.len()).collect();
         }
-        // Several runs per thread: a thread the machine stalls holds up only a small one
-        // while the others take the rest.
-        let k = (threads * RUNS_PER_THREAD).min(tris.len()) as u64;
-        let mut runs = Vec::with_capacity(k as usize);
-        let (mut start, mut acc, mut part) = (0usize, 0u64, 1u64);
-        for (t, &c) in cost.iter().enumerate() {
-            acc += c;
-            if part < k && acc * k >= total * part {
-                runs.push(start..t + 1);
-                start = t + 1;
-                part += 1;
-            }
-        }
-        if start < tris.len() {
-            runs.push(start..tris.len());
-        }
-        runs
+        balanced_runs(&cost, threads * RUNS_PER_THREAD)
     }
 
     /// The parallel cut: the first run into `out`, the others into worker sinks, merged
@@ -1372,6 +1356,29 @@ impl<'a> Cut<'a> {
     }
 }
 
+/// `work` (per item) cut into at most `k` contiguous runs of about equal total, in order.
+/// Several runs per thread: a thread the machine stalls holds up only a small one while
+/// the others take the rest.
+#[cfg(feature = "parallel")]
+pub(crate) fn balanced_runs(work: &[u64], k: usize) -> Vec<std::ops::Range<usize>> {
+    let total: u64 = work.iter().sum();
+    let k = k.clamp(1, work.len().max(1)) as u64;
+    let mut runs = Vec::with_capacity(k as usize);
+    let (mut start, mut acc, mut part) = (0usize, 0u64, 1u64);
+    for (i, &w) in work.iter().enumerate() {
+        acc += w;
+        if part < k && acc * k >= total * part {
+            runs.push(start..i + 1);
+            start = i + 1;
+            part += 1;
+        }
+    }
+    if start < work.len() {
+        runs.push(start..work.len());
+    }
+    runs
+}
+
 /// Appends worker `w`'s output to `out` (see [`Cut::run_parallel`]); `base` is the welded
 /// vertex count, `remap` scratch.
 #[cfg(feature = "parallel")]
@@ -1469,4 +1476,39 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
         idx.remove(k);
     }
     out.push([idx[0], idx[1], idx[2]]);
+}
+
+#[cfg(all(test, feature = "parallel"))]
+mod tests {
+    use super::balanced_runs;
+
+    /// Runs cover every item once, in order, none empty, at most `k`, and no run
+    /// holds more than its share plus one item.
+    #[test]
+    fn balanced_runs_tile_the_items() {
+        let mut rng = crate::math::rng::Rng::new(9);
+        for case in 0..200 {
+            let n = case % 37;
+            let work: Vec<u64> = (0..n).map(|_| 1 + (rng.next_f64() * 30.0) as u64).collect();
+            let k = 1 + case % 9;
+            let runs = balanced_runs(&work, k);
+            assert!(runs.len() <= k.max(1), "case {case}");
+            let mut next = 0;
+            for r in &runs {
+                assert_eq!(r.start, next, "case {case}");
+                assert!(r.end > r.start, "case {case}: empty run");
+                next = r.end;
+            }
+            assert_eq!(next, n, "case {case}");
+            let total: u64 = work.iter().sum();
+            let biggest = work.iter().copied().max().unwrap_or(0);
+            for r in &runs {
+                let w: u64 = work[r.clone()].iter().sum();
+                assert!(
+                    w * k as u64 <= total + 2 * biggest * k as u64,
+                    "case {case}"
+                );
+            }
+        }
+    }
 }
