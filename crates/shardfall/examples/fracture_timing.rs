@@ -1,11 +1,13 @@
 //! Times `Fracturer::fracture` on one mesh with a cached pattern complex, for profilers
 //! (callgrind, perf): the benchmarks' placement rule, seed 7.
 //!
-//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS [--prepared] [--parallel]`
+//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS [--prepared] [--parallel | --compare]`
 //! (`ITERS` repeats, default 20; the first, which builds the complex, is not timed).
 //! With `--prepared` the mesh is made a `PreparedMesh` once, untimed, and every call is
 //! `Fracturer::fracture_prepared`; without it every call is the one-shot `fracture`.
 //! `--parallel` sets `FractureOptions::parallel` (rayon's pool: `RAYON_NUM_THREADS`).
+//! `--compare` alternates sequential and parallel calls (`ITERS` pairs), so that both
+//! meet the same machine, and prints both medians and the median of the pairs' ratios.
 
 use std::time::Instant;
 
