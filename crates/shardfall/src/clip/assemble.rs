@@ -275,7 +275,7 @@ impl Cut<'_> {
             // One piece (the usual case): the group's mesh is the fragment's.
             let uncut = group.indices.len() == n_surf;
             let (mesh, bounds) = group.into_mesh(self.mesh);
-            let mass = self.piece_mass(&mesh, bounds);
+            let mass = self.piece_mass(&mesh, bounds, scratch);
             return GroupOut {
                 pieces: vec![PieceOut {
                     mesh,
@@ -314,7 +314,7 @@ impl Cut<'_> {
         let pieces = split
             .into_iter()
             .map(|(mesh, bounds)| {
-                let mass = self.piece_mass(&mesh, bounds);
+                let mass = self.piece_mass(&mesh, bounds, scratch);
                 PieceOut {
                     mesh,
                     bounds,
@@ -333,13 +333,19 @@ impl Cut<'_> {
     /// Mass properties of a piece about its bounds centre, or `None` for a closed piece
     /// with no volume beyond rounding (both sides of a cut through self-overlapping
     /// input, coinciding): it has no orientation, mass or use, and is dropped.
-    fn piece_mass(&self, mesh: &Mesh, bounds: (DVec3, DVec3)) -> Option<MassProperties> {
+    fn piece_mass(
+        &self,
+        mesh: &Mesh,
+        bounds: (DVec3, DVec3),
+        sc: &mut Scratch,
+    ) -> Option<MassProperties> {
         let centre = (bounds.0 + bounds.1) * 0.5;
-        let mass = MassProperties::of_triangles(
+        let mass = MassProperties::of_triangles_in(
             &mesh.positions,
             &mesh.indices,
             centre,
             self.options.density,
+            &mut sc.mass_local,
         );
         let size = (bounds.1 - bounds.0).length();
         if mass.volume.abs() < 1e-9 * size * size * size
@@ -753,6 +759,8 @@ pub(crate) struct Scratch {
     serial: u32,
     /// Union–find parents over the output vertices of one group.
     uf: Vec<u32>,
+    /// The mass integral's per-vertex terms (see [`MassProperties::of_triangles_in`]).
+    mass_local: Vec<(DVec3, [f64; 6])>,
     /// The parallel assembly's scratch, one per thread of rayon's pool.
     #[cfg(feature = "parallel")]
     spare: Vec<std::sync::Mutex<Scratch>>,

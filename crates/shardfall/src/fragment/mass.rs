@@ -59,6 +59,18 @@ impl MassProperties {
         origin: DVec3,
         density: f64,
     ) -> Self {
+        Self::of_triangles_in(positions, indices, origin, density, &mut Vec::new())
+    }
+
+    /// [`MassProperties::of_triangles`] with the per-vertex buffer in `local` (reused by
+    /// callers that integrate many pieces, so big ones do not fault in fresh pages).
+    pub(crate) fn of_triangles_in(
+        positions: &[DVec3],
+        indices: &[[u32; 3]],
+        origin: DVec3,
+        density: f64,
+        local: &mut Vec<(DVec3, [f64; 6])>,
+    ) -> Self {
         // Integrals of 1, x, y, z, x², y², z², xy, yz, zx over the solid (Tonon / Eberly).
         // Positions relative to the origin once per vertex (the same values as per
         // corner), with their six products (the same products as per corner).
@@ -74,13 +86,12 @@ impl MassProperties {
                 p.z * p.x,
             ]
         };
-        let local: Vec<(DVec3, [f64; 6])> = positions
-            .iter()
-            .map(|&p| {
-                let l = p - origin;
-                (l, products(l))
-            })
-            .collect();
+        local.clear();
+        local.extend(positions.iter().map(|&p| {
+            let l = p - origin;
+            (l, products(l))
+        }));
+        let local = &local[..];
         let mut v = 0.0;
         let mut m1 = DVec3::ZERO;
         let mut m2 = [0.0f64; 6];
