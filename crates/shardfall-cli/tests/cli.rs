@@ -367,13 +367,15 @@ fn strip_timings(v: &mut Value) {
 fn fracture_is_deterministic() {
     let dir = TempDir::new("cli-determinism");
     let input = write_box(&dir);
-    let run = |k: u32| {
+    let run = |k: u32, threads: &str| {
         let (glb, report) = (
             dir.str(&format!("o{k}.glb")),
             dir.str(&format!("r{k}.json")),
         );
         let out = shardfall(&[
             "fracture",
+            "--threads",
+            threads,
             input.to_str().unwrap(),
             "--material",
             "concrete",
@@ -395,13 +397,19 @@ fn fracture_is_deterministic() {
         strip_timings(&mut doc);
         (digest(&std::fs::read(glb).unwrap()), doc)
     };
-    let (glb_a, report_a) = run(0);
-    let (glb_b, report_b) = run(1);
+    let (glb_a, report_a) = run(0, "0");
+    let (glb_b, report_b) = run(1, "0");
     assert_eq!(glb_a, glb_b, "glb bytes differ between identical runs");
     assert_eq!(
         report_a, report_b,
         "reports differ (beyond timings) between identical runs"
     );
+    // This thread only, and three threads: the same bytes.
+    for (k, threads) in [(2, "1"), (3, "3")] {
+        let (glb, report) = run(k, threads);
+        assert_eq!(glb, glb_a, "--threads {threads} changed the glb");
+        assert_eq!(report, report_a, "--threads {threads} changed the report");
+    }
 }
 
 #[test]
