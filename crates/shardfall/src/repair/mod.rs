@@ -476,7 +476,16 @@ pub fn repair_object(
     mesh: &Mesh,
     opts: &RepairOptions,
 ) -> Result<Repaired, RepairError> {
-    repair_object_checked(name, mesh, opts, false, None)
+    repair_object_checked(name, mesh, opts, Given::Unchecked)
+}
+
+/// What is known of a mesh handed to the repair.
+enum Given {
+    /// Nothing: it is validated first.
+    Unchecked,
+    /// It passed [`Mesh::validate`]; with its [`Topology::new`] when that is already
+    /// known not to be closed (a refused direct attempt made it), so it is not welded again.
+    Valid(Option<Topology>),
 }
 
 /// [`repair_object`] of a mesh that already passed [`Mesh::validate`] (the object
@@ -488,17 +497,16 @@ pub(crate) fn repair_valid_object(
     opts: &RepairOptions,
     open: Option<Topology>,
 ) -> Result<Repaired, RepairError> {
-    repair_object_checked(name, mesh, opts, true, open)
+    repair_object_checked(name, mesh, opts, Given::Valid(open))
 }
 
 fn repair_object_checked(
     name: &str,
     mesh: &Mesh,
     opts: &RepairOptions,
-    validated: bool,
-    open: Option<Topology>,
+    given: Given,
 ) -> Result<Repaired, RepairError> {
-    let mut r = repair_pass(name, mesh, opts, validated, open)?;
+    let mut r = repair_pass(name, mesh, opts, given)?;
     // Triangles dropped as conflicts open new, small holes: another pass fills them
     // (at most two more, each kept only when it leaves fewer boundary edges).
     while r.report.passes < 3
@@ -507,7 +515,7 @@ fn repair_object_checked(
         && r.report.conflicts_dropped > 0
         && r.report.boundary_edges_after > 0
     {
-        let Ok(next) = repair_pass(name, &r.mesh, opts, false, None) else {
+        let Ok(next) = repair_pass(name, &r.mesh, opts, Given::Unchecked) else {
             break;
         };
         if next.report.boundary_edges_after >= r.report.boundary_edges_after {
@@ -775,14 +783,12 @@ fn repair_pass(
     name: &str,
     mesh: &Mesh,
     opts: &RepairOptions,
-    validated: bool,
-    open: Option<Topology>,
+    given: Given,
 ) -> Result<Repaired, RepairError> {
     let object = name.to_string();
-    let valid = if validated {
-        Ok(())
-    } else {
-        mesh.validate().map(|_| ())
+    let (valid, open) = match given {
+        Given::Unchecked => (mesh.validate().map(|_| ()), None),
+        Given::Valid(open) => (Ok(()), open),
     };
     match valid {
         Ok(()) => {}
