@@ -718,7 +718,13 @@ fn snap_welded(
             return welded.par_iter().map(one).collect();
         }
         let _ = parallel;
-        return welded.iter().map(one).collect();
+        // A loop into a vector of the final size: collecting into `Option<Vec>` cannot
+        // know the length, and grows (and copies) the vector as it goes.
+        let mut grid = Vec::with_capacity(welded.len());
+        for p in welded {
+            grid.push(one(p)?);
+        }
+        return Some(grid);
     }
     let mut extent: f64 = 0.0;
     let n = welded.len();

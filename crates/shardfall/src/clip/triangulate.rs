@@ -1,5 +1,6 @@
-//! Cap triangulation: a fan for strictly convex caps, spade's constrained Delaunay
-//! triangulation otherwise, and an ear-clipping fallback that adds no vertex.
+//! Cap triangulation: a fan for strictly convex caps; exact ear clipping for caps without
+//! holes; spade's constrained Delaunay triangulation for the rest and for whatever the ear
+//! clipping gives up on; and an ear-clipping fallback that adds no vertex.
 //!
 //! Whatever path is taken, the triangles use exactly the loop vertices and every loop edge
 //! once in its own direction, so the fragment stays closed even when rounding to 2D made
@@ -18,11 +19,127 @@ pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32;
         }
         return false;
     }
+    if ear_clip_exact(pts, loops, out) {
+        return false;
+    }
     if let Some(tris) = cdt(pts, loops) {
         out.extend(tris);
         return false;
     }
     fallback(pts, loops, out);
+    true
+}
+
+/// Ear clipping with exact orientation tests, for caps whose loops all run
+/// counter-clockwise (no hole; each loop is then a region of its own and is clipped alone).
+///
+/// An ear is a strictly convex corner whose triangle holds no other vertex of the loop, on
+/// its boundary included. Only the corners that were not strictly convex when the loop was
+/// entered are checked: in a simple polygon a vertex in a convex corner's triangle implies
+/// a non-convex one there (the one farthest from the diagonal has both neighbours on the
+/// diagonal's side and the polygon's inside beyond it), and clipping an ear only narrows
+/// its neighbours' corners, so no corner turns reflex later. The next ear is sought two
+/// corners on, as in earcut, which avoids long fans of slivers.
+///
+/// Returns false, with `out` as it was, when a loop has no ear left (it is not simple once
+/// rounded to 2D, or degenerate), when some loop is a hole or too short, or when the tests
+/// pass a budget linear in the loop's size (many reflex corners near many ears): the
+/// constrained Delaunay path then decides.
+fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
+    let start = out.len();
+    let orient_exact = |a: DVec2, b: DVec2, c: DVec2| {
+        robust::orient2d(
+            robust::Coord { x: a.x, y: a.y },
+            robust::Coord { x: b.x, y: b.y },
+            robust::Coord { x: c.x, y: c.y },
+        )
+    };
+    let mut p: Vec<DVec2> = Vec::new();
+    let (mut prev, mut next) = (Vec::new(), Vec::new());
+    let mut reflex: Vec<u32> = Vec::new();
+    let mut alive: Vec<bool> = Vec::new();
+    for l in loops {
+        let n = l.len();
+        if n < 3 || l.iter().any(|&i| !pts[i as usize].is_finite()) {
+            out.truncate(start);
+            return false;
+        }
+        p.clear();
+        p.extend(l.iter().map(|&i| pts[i as usize]));
+        if signed_area(pts, l) <= 0.0 {
+            out.truncate(start);
+            return false;
+        }
+        prev.clear();
+        next.clear();
+        prev.extend((0..n as u32).map(|i| if i == 0 { n as u32 - 1 } else { i - 1 }));
+        next.extend((0..n as u32).map(|i| if i + 1 == n as u32 { 0 } else { i + 1 }));
+        alive.clear();
+        alive.resize(n, true);
+        reflex.clear();
+        reflex.extend(
+            (0..n)
+                .filter(|&i| orient_exact(p[prev[i] as usize], p[i], p[next[i] as usize]) <= 0.0)
+                .map(|i| i as u32),
+        );
+        let mut budget = 128 * n + 1024;
+        let mut remaining = n;
+        let mut ear = 0u32;
+        let mut stop = ear;
+        while remaining > 3 {
+            let (a, b, c) = (prev[ear as usize], ear, next[ear as usize]);
+            let (pa, pb, pc) = (p[a as usize], p[b as usize], p[c as usize]);
+            let mut is_ear = orient_exact(pa, pb, pc) > 0.0;
+            if is_ear {
+                let (lo, hi) = (pa.min(pb).min(pc), pa.max(pb).max(pc));
+                for &r in &reflex {
+                    let q = p[r as usize];
+                    if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
+                        continue;
+                    }
+                    if r == a || r == b || r == c || !alive[r as usize] {
+                        continue;
+                    }
+                    if orient_exact(pa, pb, q) >= 0.0
+                        && orient_exact(pb, pc, q) >= 0.0
+                        && orient_exact(pc, pa, q) >= 0.0
+                    {
+                        is_ear = false;
+                        break;
+                    }
+                }
+                budget = budget.saturating_sub(reflex.len() / 8 + 1);
+            }
+            if budget == 0 {
+                out.truncate(start);
+                return false;
+            }
+            if is_ear {
+                out.push([l[a as usize], l[b as usize], l[c as usize]]);
+                alive[b as usize] = false;
+                next[a as usize] = c;
+                prev[c as usize] = a;
+                remaining -= 1;
+                if remaining < reflex.len() * 2 {
+                    reflex.retain(|&r| alive[r as usize]);
+                }
+                ear = next[c as usize];
+                stop = ear;
+                continue;
+            }
+            ear = next[ear as usize];
+            if ear == stop {
+                out.truncate(start);
+                return false;
+            }
+        }
+        let (a, b, c) = (prev[ear as usize], ear, next[ear as usize]);
+        if orient_exact(p[a as usize], p[b as usize], p[c as usize]) <= 0.0 {
+            out.truncate(start);
+            return false;
+        }
+        out.push([l[a as usize], l[b as usize], l[c as usize]]);
+    }
     true
 }
 
@@ -538,8 +655,130 @@ mod tests {
         ];
         let loops = vec![vec![0, 1, 2, 3], vec![0, 1, 2, 3]];
         assert!(cdt(&pts, &loops).is_none());
+        // Two hole-free loops are clipped one by one: each edge used twice, area twice.
         let expected = 2.0 * signed_area(&pts, &loops[0]);
-        assert!(check(&pts, &loops, expected));
+        assert!(!check(&pts, &loops, expected));
+    }
+
+    /// A comb: `teeth` thin teeth on a bar, every notch a reflex corner.
+    fn comb(teeth: usize) -> Vec<DVec2> {
+        let mut pts = vec![DVec2::new(teeth as f64, -1.0)];
+        for k in (0..teeth).rev() {
+            let x = k as f64;
+            pts.push(DVec2::new(x + 0.9, 0.0));
+            pts.push(DVec2::new(x + 0.5, 5.0));
+            pts.push(DVec2::new(x + 0.1, 0.0));
+        }
+        // Counter-clockwise: back over the teeth from the right, then along the bottom.
+        pts.push(DVec2::new(0.0, -1.0));
+        pts
+    }
+
+    #[test]
+    fn ear_clipping_takes_a_comb() {
+        let pts = comb(40);
+        let l: Vec<u32> = (0..pts.len() as u32).collect();
+        let expected = signed_area(&pts, &l);
+        assert!(expected > 0.0);
+        let mut out = Vec::new();
+        assert!(ear_clip_exact(&pts, std::slice::from_ref(&l), &mut out));
+        assert_eq!(out.len(), pts.len() - 2);
+        assert!(exact_boundary(std::slice::from_ref(&l), &out));
+        assert!((area(&pts, &out) - expected).abs() < 1e-9);
+        // Every triangle counter-clockwise, none degenerate.
+        for t in &out {
+            let [a, b, c] = t.map(|i| pts[i as usize]);
+            assert!(orient(a, b, c) > 0.0);
+        }
+    }
+
+    #[test]
+    fn ear_clipping_keeps_collinear_points_and_leaves_holes_to_the_cdt() {
+        // A square with points along its edges (split points, cell-edge points).
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(2.0, 1.0),
+            DVec2::new(2.0, 2.0),
+            DVec2::new(0.0, 2.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let l: Vec<u32> = (0..7).collect();
+        let mut out = Vec::new();
+        assert!(ear_clip_exact(&pts, std::slice::from_ref(&l), &mut out));
+        assert_eq!(out.len(), 5);
+        assert!(exact_boundary(std::slice::from_ref(&l), &out));
+        assert!((area(&pts, &out) - 4.0).abs() < 1e-12);
+        for t in &out {
+            let [a, b, c] = t.map(|i| pts[i as usize]);
+            assert!(orient(a, b, c) > 0.0, "degenerate ear");
+        }
+        // A hole: not this path's.
+        let (pts, loops) = square_with_hole();
+        let mut out = vec![[9, 9, 9]];
+        assert!(!ear_clip_exact(&pts, &loops, &mut out));
+        assert_eq!(out, vec![[9, 9, 9]], "output left as it was");
+    }
+
+    #[test]
+    fn ear_clipping_refuses_a_self_crossing_loop() {
+        // A bow tie: no ear's triangle is clean, and the signed area is zero.
+        let pts = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(2.0, 2.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(0.0, 2.0),
+        ];
+        let mut out = Vec::new();
+        assert!(!ear_clip_exact(&pts, &[vec![0, 1, 2, 3]], &mut out));
+        assert!(out.is_empty());
+        // A loop that winds twice around (a pentagram): refused too, and the cap path
+        // still returns a closed set of triangles.
+        let star: Vec<DVec2> = (0..5)
+            .map(|k| {
+                let a = std::f64::consts::TAU * (2 * k) as f64 / 5.0;
+                DVec2::new(a.cos(), a.sin())
+            })
+            .collect();
+        let l: Vec<u32> = (0..5).collect();
+        assert!(!ear_clip_exact(&star, std::slice::from_ref(&l), &mut out));
+        let mut out = Vec::new();
+        triangulate(&star, std::slice::from_ref(&l), &mut out);
+        assert!(exact_boundary(std::slice::from_ref(&l), &out));
+    }
+
+    proptest::proptest! {
+        /// Random star-shaped loops (simple, counter-clockwise, many reflex corners): the
+        /// exact ear clipping takes them, with n − 2 counter-clockwise triangles whose
+        /// boundary is the loop and whose area is the loop's.
+        #[test]
+        fn ear_clipping_takes_star_shaped_loops(
+            radii in proptest::collection::vec(0.05f64..1.0, 3..200),
+            jitter in proptest::collection::vec(-0.4f64..0.4, 200),
+        ) {
+            let n = radii.len();
+            let pts: Vec<DVec2> = (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * (k as f64 + jitter[k]) / n as f64;
+                    DVec2::new(radii[k] * a.cos(), radii[k] * a.sin())
+                })
+                .collect();
+            let l: Vec<u32> = (0..n as u32).collect();
+            let expected = signed_area(&pts, &l);
+            let mut out = Vec::new();
+            let fell = triangulate(&pts, std::slice::from_ref(&l), &mut out);
+            proptest::prop_assert!(!fell);
+            proptest::prop_assert!(exact_boundary(std::slice::from_ref(&l), &out));
+            proptest::prop_assert!((area(&pts, &out) - expected).abs() < 1e-9);
+            let mut direct = Vec::new();
+            proptest::prop_assert!(ear_clip_exact(&pts, std::slice::from_ref(&l), &mut direct));
+            proptest::prop_assert_eq!(direct.len(), n - 2);
+            for t in &direct {
+                let [a, b, c] = t.map(|i| pts[i as usize]);
+                proptest::prop_assert!(orient(a, b, c) > 0.0);
+            }
+        }
     }
 
     #[test]
