@@ -4,7 +4,7 @@
 use super::caps::Caps;
 use super::cut::{Attr, Cut, FxMap, WHOLE};
 use super::{FractureError, FractureStats};
-use crate::fragment::mass::volume_is_rounding;
+use crate::fragment::mass::{volume_is_rounding, MassSums};
 use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
 use crate::math::union_find::find;
 use crate::mesh::{plane_axes, Mesh, SurfaceId};
@@ -272,10 +272,19 @@ impl Cut<'_> {
         let group = self.group_mesh(surf_ids, group_sides, caps, scratch);
         let n_surf = surf_ids.len();
         if group.pieces == 1 {
-            // One piece (the usual case): the group's mesh is the fragment's.
+            // One piece (the usual case): the group's mesh is the fragment's, and its
+            // mass integral was summed as it was built.
             let uncut = group.indices.len() == n_surf;
+            let summed = group.mass.finish(group.origin, self.options.density);
             let (mesh, bounds) = group.into_mesh(self.mesh);
-            let mass = self.piece_mass(&mesh, bounds, scratch);
+            let size = (bounds.1 - bounds.0).length();
+            // A volume that may be rounding is decided as for several pieces, about the
+            // bounds centre, with that sum's own error bound.
+            let mass = if summed.volume.abs() < DUST * size * size * size {
+                self.piece_mass(&mesh, bounds, scratch)
+            } else {
+                Some(summed)
+            };
             return GroupOut {
                 pieces: vec![PieceOut {
                     mesh,
@@ -348,7 +357,7 @@ impl Cut<'_> {
             &mut sc.mass_local,
         );
         let size = (bounds.1 - bounds.0).length();
-        if mass.volume.abs() < 1e-9 * size * size * size
+        if mass.volume.abs() < DUST * size * size * size
             && volume_is_rounding(&mesh.positions, &mesh.indices, centre, mass.volume)
         {
             return None;
@@ -396,8 +405,11 @@ impl Cut<'_> {
             lo: DVec3::INFINITY,
             hi: DVec3::NEG_INFINITY,
             pieces: 0,
+            origin: DVec3::ZERO,
+            mass: MassSums::default(),
         };
         sc.uf.clear();
+        sc.mass_local.clear();
         // Out of the scratch while the surface is built, so that the compiler sees the
         // vertex pushes cannot move it (no reload per corner).
         let mut orig_ids = std::mem::take(&mut sc.orig);
@@ -424,9 +436,7 @@ impl Cut<'_> {
             } else {
                 tri = self.clipped_corners(&mut g, sc, &mut orig_ids, t);
             }
-            g.indices.push(tri);
-            g.surfaces.push(src.surfaces[t.source as usize]);
-            g.join(&mut sc.uf, tri);
+            g.triangle(sc, tri, src.surfaces[t.source as usize]);
         }
         sc.orig = orig_ids;
         let uv_scale = self.options.uv_scale;
@@ -447,9 +457,7 @@ impl Cut<'_> {
                         )
                     });
                 }
-                g.indices.push(tri);
-                g.surfaces.push(SurfaceId::INTERIOR);
-                g.join(&mut sc.uf, tri);
+                g.triangle(sc, tri, SurfaceId::INTERIOR);
             }
         }
         g
@@ -501,6 +509,10 @@ impl Cut<'_> {
         tri
     }
 }
+
+/// Relative volume (of the bounds diagonal cubed) below which a piece's volume is checked
+/// against its own rounding error (see [`Cut::piece_mass`]).
+const DUST: f64 = 1e-9;
 
 /// A group: `(cell, comp)` and its range of the surface order.
 type GroupKey = ((u32, u32), (u32, u32));
@@ -576,6 +588,11 @@ struct GroupMesh {
     /// Connected pieces so far: vertices made (less those joined to an earlier variant of
     /// their pool vertex) minus successful unions.
     pieces: u32,
+    /// The mass integral over the triangles so far, about `origin` (the first vertex: on
+    /// the group, so no precision is lost to far coordinates); the vertices' terms are in
+    /// the scratch's `mass_local`, by output vertex.
+    origin: DVec3,
+    mass: MassSums,
 }
 
 impl GroupMesh {
@@ -591,6 +608,10 @@ impl GroupMesh {
         uv: Vec2,
     ) -> u32 {
         let id = self.positions.len() as u32;
+        if id == 0 {
+            self.origin = pos;
+        }
+        sc.mass_local.push(MassSums::terms(pos, self.origin));
         self.positions.push(pos);
         self.lo = self.lo.min(pos);
         self.hi = self.hi.max(pos);
@@ -657,6 +678,21 @@ impl GroupMesh {
             self.seams.insert((pool, variant), id);
         }
         id
+    }
+
+    /// Adds triangle `tri` (of output vertices) with its surface: to the mesh, the mass
+    /// integral and the connectivity.
+    #[inline(always)]
+    fn triangle(&mut self, sc: &mut Scratch, tri: [u32; 3], surface: SurfaceId) {
+        self.indices.push(tri);
+        self.surfaces.push(surface);
+        let local = &sc.mass_local;
+        self.mass.add(
+            local[tri[0] as usize],
+            local[tri[1] as usize],
+            local[tri[2] as usize],
+        );
+        self.join(&mut sc.uf, tri);
     }
 
     /// Unites the triangle's three vertices.
@@ -760,7 +796,7 @@ pub(crate) struct Scratch {
     /// Union–find parents over the output vertices of one group.
     uf: Vec<u32>,
     /// The mass integral's per-vertex terms (see [`MassProperties::of_triangles_in`]).
-    mass_local: Vec<(DVec3, [f64; 6])>,
+    mass_local: Vec<crate::fragment::mass::MassTerms>,
     /// The parallel assembly's scratch, one per thread of rayon's pool.
     #[cfg(feature = "parallel")]
     spare: Vec<std::sync::Mutex<Scratch>>,

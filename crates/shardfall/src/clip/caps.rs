@@ -190,17 +190,24 @@ impl Cut<'_> {
         needed.dedup();
         let mut caps = Vec::with_capacity(needed.len());
         let (mut fallbacks, mut failures) = (0, 0);
-        // In the parallel cut the loops are found here, in order, and triangulated on
-        // rayon's threads afterwards (the triangulation is most of a cap's work).
+        // In the parallel cut the loops are found here, in order, and the triangulations
+        // of big caps (see `CapJob::MIN_EDGES`) run on rayon's threads afterwards; small
+        // ones are triangulated in place, where a job would cost more than it saves.
         let mut jobs: Option<Vec<CapJob>> = None;
         #[cfg(feature = "parallel")]
         if self.options.parallel && rayon::current_num_threads() > 1 && needed.len() > 1 {
-            jobs = Some(Vec::with_capacity(needed.len()));
+            jobs = Some(Vec::new());
         }
+        // The cap (index in `caps`) of every job.
+        let mut job_caps: Vec<usize> = Vec::new();
         for (f, k) in needed {
+            let queued = jobs.as_ref().map_or(0, Vec::len);
             match self.cap(&mut ctx, f, k, jobs.as_mut())? {
                 CapOutcome::Cap(cap, fell_back) => {
                     fallbacks += usize::from(fell_back);
+                    if jobs.as_ref().map_or(0, Vec::len) > queued {
+                        job_caps.push(caps.len());
+                    }
                     caps.push(cap);
                 }
                 CapOutcome::Empty => {}
@@ -211,13 +218,13 @@ impl Cut<'_> {
         if let Some(jobs) = jobs {
             use rayon::prelude::*;
             let done: Vec<(Vec<[u32; 3]>, bool)> = jobs.par_iter().map(CapJob::run).collect();
-            for (cap, (tris, fell_back)) in caps.iter_mut().zip(done) {
+            for (&ci, (tris, fell_back)) in job_caps.iter().zip(done) {
                 fallbacks += usize::from(fell_back);
-                cap.tris = tris;
+                caps[ci].tris = tris;
             }
         }
         #[cfg(not(feature = "parallel"))]
-        let _ = jobs;
+        let _ = (jobs, job_caps);
         Ok(Caps {
             caps,
             full_cells,
@@ -226,8 +233,8 @@ impl Cut<'_> {
         })
     }
 
-    /// The cap of face `f` for component `comp`. With `jobs`, its triangulation is left to
-    /// the caller: the cap comes back without triangles and its job is pushed.
+    /// The cap of face `f` for component `comp`. With `jobs`, a big cap's triangulation is
+    /// left to the caller: the cap comes back without triangles and its job is pushed.
     fn cap(
         &mut self,
         ctx: &mut CapCtx,
@@ -354,7 +361,7 @@ impl Cut<'_> {
             let d = self.pool.pos[p as usize] - origin;
             DVec2::new(d.dot(ax), d.dot(ay))
         }));
-        if let Some(jobs) = jobs {
+        if let Some(jobs) = jobs.filter(|_| n_edges >= CapJob::MIN_EDGES) {
             jobs.push(CapJob {
                 pts: pts.clone(),
                 loops: idx_loops.to_vec(),
@@ -399,6 +406,10 @@ struct CapJob {
 }
 
 impl CapJob {
+    /// Loop edges of the smallest cap triangulated as a job: a few tens of microseconds
+    /// of ear clipping, well above what handing it to another thread costs.
+    const MIN_EDGES: usize = 128;
+
     /// The cap's triangles over pool vertices, and whether the fallback was needed.
     #[cfg(feature = "parallel")]
     fn run(&self) -> (Vec<[u32; 3]>, bool) {

@@ -856,13 +856,16 @@ impl<'a> Cut<'a> {
             sc.serial = 1;
         }
         let ball = [0, 1, 2].map(|k| (xf[0][k] + xf[1][k] + xf[2][k]) / 3.0);
+        // One root of the largest square: the root is correctly rounded and monotonic,
+        // so this is the largest of the three roots, bit for bit.
         let ball_r = xf
             .iter()
             .map(|p| {
                 let d = [0, 1, 2].map(|k| p[k] - ball[k]);
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
             })
             .fold(0.0f64, f64::max)
+            .sqrt()
             * GROW;
         let mut ctx = TriCtx {
             t,

@@ -69,50 +69,84 @@ impl MassProperties {
         indices: &[[u32; 3]],
         origin: DVec3,
         density: f64,
-        local: &mut Vec<(DVec3, [f64; 6])>,
+        local: &mut Vec<MassTerms>,
     ) -> Self {
-        // Integrals of 1, x, y, z, x², y², z², xy, yz, zx over the solid (Tonon / Eberly).
         // Positions relative to the origin once per vertex (the same values as per
         // corner), with their six products (the same products as per corner).
-        // x², y², z², xy, yz, zx: per lane `a·a' + b·b' + c·c' + s·s'`, summed left to
-        // right (six independent lanes, so the compiler may pair them).
-        let products = |p: DVec3| {
-            [
-                p.x * p.x,
-                p.y * p.y,
-                p.z * p.z,
-                p.x * p.y,
-                p.y * p.z,
-                p.z * p.x,
-            ]
-        };
         local.clear();
-        local.extend(positions.iter().map(|&p| {
-            let l = p - origin;
-            (l, products(l))
-        }));
+        local.extend(positions.iter().map(|&p| MassSums::terms(p, origin)));
         let local = &local[..];
-        let mut v = 0.0;
-        let mut m1 = DVec3::ZERO;
-        let mut m2 = [0.0f64; 6];
+        let mut sums = MassSums::default();
         for &[a, b, c] in indices {
-            let (p0, e0) = local[a as usize];
-            let (p1, e1) = local[b as usize];
-            let (p2, e2) = local[c as usize];
-            let d = p0.dot(p1.cross(p2));
-            v += d;
-            let s = p0 + p1 + p2;
-            m1 += d * s;
-            let es = products(s);
-            for i in 0..6 {
-                m2[i] += d * (e0[i] + e1[i] + e2[i] + es[i]);
-            }
+            sums.add(local[a as usize], local[b as usize], local[c as usize]);
         }
+        sums.finish(origin, density)
+    }
+
+    /// The same properties for another density.
+    #[must_use]
+    pub fn with_density(&self, density: f64) -> Self {
+        let ratio = if self.mass != 0.0 {
+            density * self.volume / self.mass
+        } else {
+            0.0
+        };
+        MassProperties {
+            volume: self.volume,
+            centroid: self.centroid,
+            mass: self.volume * density,
+            inertia: self.inertia * ratio,
+        }
+    }
+}
+
+/// A vertex's terms in the mass integral: its position relative to the integral's origin
+/// and that position's six products (x², y², z², xy, yz, zx).
+pub(crate) type MassTerms = (DVec3, [f64; 6]);
+
+/// Running sums of the mass integral over a closed mesh's triangles, about an origin the
+/// caller fixes (Tonon / Eberly: the integrals of 1, x, y, z, x², y², z², xy, yz, zx over
+/// the solid, as sums over its triangles). The fracture adds each fragment's triangles as
+/// it builds them, about the fragment's first vertex; [`MassProperties::of_triangles`]
+/// about the bounds centre.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct MassSums {
+    v: f64,
+    m1: DVec3,
+    m2: [f64; 6],
+}
+
+impl MassSums {
+    /// The terms of the vertex at `p` (see [`MassTerms`]).
+    #[inline(always)]
+    pub(crate) fn terms(p: DVec3, origin: DVec3) -> MassTerms {
+        let l = p - origin;
+        (l, products(l))
+    }
+
+    /// Adds the triangle whose corners have these terms.
+    #[inline(always)]
+    pub(crate) fn add(&mut self, (p0, e0): MassTerms, (p1, e1): MassTerms, (p2, e2): MassTerms) {
+        let d = p0.dot(p1.cross(p2));
+        self.v += d;
+        let s = p0 + p1 + p2;
+        self.m1 += d * s;
+        let es = products(s);
+        // Per lane `a·a' + b·b' + c·c' + s·s'`, summed left to right (six independent
+        // lanes, so the compiler may pair them).
+        for i in 0..6 {
+            self.m2[i] += d * (e0[i] + e1[i] + e2[i] + es[i]);
+        }
+    }
+
+    /// The mass properties of the sums, about `origin` (the one the terms were taken
+    /// about), for `density`.
+    pub(crate) fn finish(&self, origin: DVec3, density: f64) -> MassProperties {
         let (m2, mx) = (
-            DVec3::new(m2[0], m2[1], m2[2]),
-            DVec3::new(m2[3], m2[4], m2[5]),
+            DVec3::new(self.m2[0], self.m2[1], self.m2[2]),
+            DVec3::new(self.m2[3], self.m2[4], self.m2[5]),
         );
-        let volume = v / 6.0;
+        let volume = self.v / 6.0;
         if volume.abs() < f64::MIN_POSITIVE {
             return MassProperties {
                 volume,
@@ -121,7 +155,7 @@ impl MassProperties {
                 inertia: DMat3::ZERO,
             };
         }
-        let local_c = m1 / (24.0 * volume);
+        let local_c = self.m1 / (24.0 * volume);
         // Second moments about the local origin.
         let sxx = m2.x / 120.0;
         let syy = m2.y / 120.0;
@@ -149,20 +183,17 @@ impl MassProperties {
             inertia,
         }
     }
+}
 
-    /// The same properties for another density.
-    #[must_use]
-    pub fn with_density(&self, density: f64) -> Self {
-        let ratio = if self.mass != 0.0 {
-            density * self.volume / self.mass
-        } else {
-            0.0
-        };
-        MassProperties {
-            volume: self.volume,
-            centroid: self.centroid,
-            mass: self.volume * density,
-            inertia: self.inertia * ratio,
-        }
-    }
+/// x², y², z², xy, yz, zx.
+#[inline(always)]
+fn products(p: DVec3) -> [f64; 6] {
+    [
+        p.x * p.x,
+        p.y * p.y,
+        p.z * p.z,
+        p.x * p.y,
+        p.y * p.z,
+        p.z * p.x,
+    ]
 }

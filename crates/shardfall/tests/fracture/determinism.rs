@@ -84,7 +84,7 @@ fn density_scales_mass_only() {
 /// A regression value: it changes whenever the cutter's output changes in any bit
 /// (positions, triangulation, vertex order, fragment order, bonds, mass properties). When
 /// a change to the cutter is intended, check the other tests pass and update the value.
-const CUBE_DIGEST: &str = "27d468af9b5b45e190233cc869fa7b15ecfde1c2e447596ec1364181338044e6";
+const CUBE_DIGEST: &str = "214fe69f3f4c4130d2cd3b3e369db0298023d987e186a8c354af852b0fb02017";
 
 #[test]
 fn pinned_digest_of_a_cube() {
