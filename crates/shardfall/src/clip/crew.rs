@@ -6,6 +6,13 @@
 //! threads spin in [`rayon::yield_now`], which runs any job the moment it is shared.
 //! They stop when the call returns (or unwinds).
 
+/// Spin-loop hints between two looks for work by an idle thread: a look reads the other
+/// threads' queues, which slows the thread at work (on the same core's other hardware
+/// thread, or through the cache lines it shares); a microsecond or so between looks
+/// costs a stage far less.
+#[cfg(feature = "parallel")]
+const SPINS: usize = 16;
+
 /// Runs `f`, with rayon's other threads kept awake when `parallel` (and the `parallel`
 /// feature) is on; `f` then runs on a pool thread (the caller's, when it is one).
 pub(crate) fn awake<R: Send>(parallel: bool, f: impl FnOnce() -> R + Send) -> R {
@@ -26,7 +33,9 @@ pub(crate) fn awake<R: Send>(parallel: bool, f: impl FnOnce() -> R + Send) -> R 
                 s.spawn(|_| {
                     while !done.load(Ordering::Acquire) {
                         if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                            std::hint::spin_loop();
+                            for _ in 0..SPINS {
+                                std::hint::spin_loop();
+                            }
                         }
                     }
                 });

@@ -715,7 +715,23 @@ fn snap_welded(
         #[cfg(feature = "parallel")]
         if parallel && welded.len() >= 4096 {
             use rayon::prelude::*;
-            return welded.par_iter().map(one).collect();
+            // Into a vector of the final size, in chunks (collecting into `Option<Vec>`
+            // gathers a list of pieces and then copies them).
+            const CHUNK: usize = 1024;
+            let mut grid: Vec<Coord> = vec![[0; 3]; welded.len()];
+            let ok = grid
+                .par_chunks_mut(CHUNK)
+                .zip(welded.par_chunks(CHUNK))
+                .all(|(g, w)| {
+                    for (g, p) in g.iter_mut().zip(w) {
+                        match one(p) {
+                            Some(c) => *g = c,
+                            None => return false,
+                        }
+                    }
+                    true
+                });
+            return ok.then_some(grid);
         }
         let _ = parallel;
         // A loop into a vector of the final size: collecting into `Option<Vec>` cannot
