@@ -1,7 +1,7 @@
 //! From surface triangles and caps to fragments: group by cell and mesh component, split
 //! into connected pieces, attach attributes, compute mass properties and bonds.
 
-use super::caps::Caps;
+use super::caps::{CapScratch, Caps};
 use super::cut::{Attr, Cut, FxMap, WHOLE};
 use super::{FractureError, FractureStats};
 use crate::fragment::mass::{volume_is_rounding, MassSums};
@@ -58,7 +58,7 @@ impl Cut<'_> {
                 r.1 += 1;
             }
         }
-        let caps = self.build_caps(&touched)?;
+        let caps = self.build_caps(&touched, &mut scratch.caps)?;
         let tc1 = std::time::Instant::now();
         let Caps {
             caps,
@@ -800,6 +800,8 @@ pub(crate) struct Scratch {
     /// The parallel assembly's scratch, one per thread of rayon's pool.
     #[cfg(feature = "parallel")]
     spare: Vec<std::sync::Mutex<Scratch>>,
+    /// The cap stage's (see [`CapScratch`]).
+    caps: CapScratch,
 }
 
 impl Scratch {

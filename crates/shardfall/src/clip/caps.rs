@@ -64,10 +64,28 @@ impl<T: Copy> Grouped<T> {
     }
 }
 
-/// Buffers and caches shared by the caps of one fracture.
-struct CapCtx {
+/// The cut's segments and crossings, grouped by face and by complex edge (read by every
+/// cap).
+struct CapData {
     segs: Grouped<Seg>,
     crossings: Grouped<Crossing>,
+}
+
+/// The cap stage's buffers, kept by the [`Fracturer`](super::Fracturer) between calls
+/// (a context's stamp array has an entry per pool vertex: made afresh each call it would
+/// cost more than the caps of a small cut).
+#[derive(Default)]
+pub(crate) struct CapScratch {
+    main: CapCtx,
+    /// One per thread of rayon's pool, for the parallel cut.
+    #[cfg(feature = "parallel")]
+    spare: Vec<std::sync::Mutex<CapCtx>>,
+}
+
+/// Buffers and caches of one thread's caps. Everything but the stamps is cleared before
+/// use; the winding numbers at the start of every fracture ([`CapCtx::begin`]).
+#[derive(Default)]
+struct CapCtx {
     /// Winding number of `(comp, complex vertex)`, filled on demand.
     winding: FxMap<(u32, u32), i32>,
     path: Vec<(u32, i32)>,
@@ -84,11 +102,19 @@ struct CapCtx {
     chain: ChainScratch,
 }
 
+impl CapCtx {
+    /// Ready for a new fracture: the winding numbers are the last one's.
+    fn begin(&mut self) -> &mut Self {
+        self.winding.clear();
+        self
+    }
+}
+
 impl Cut<'_> {
     /// Winding number of component `comp` at complex vertex `v`: the crossings met walking
     /// complex edges from the bounding box (outside, 0) to `v`. Memoised for every vertex
     /// on the way, since the walks of neighbouring vertices share their ends.
-    fn winding_at(&self, ctx: &mut CapCtx, mut v: u32, comp: u32) -> i32 {
+    fn winding_at(&self, data: &CapData, ctx: &mut CapCtx, mut v: u32, comp: u32) -> i32 {
         ctx.path.clear();
         let mut w = 0;
         while let Some((e, next)) = self.cx.to_box[v as usize] {
@@ -99,7 +125,7 @@ impl Cut<'_> {
             let edge = &self.cx.edges[e as usize];
             // Walking from `next` (box side) to `v`.
             let dir = if edge.a == next { 1 } else { -1 };
-            let step = ctx
+            let step = data
                 .crossings
                 .get(e)
                 .iter()
@@ -120,21 +146,16 @@ impl Cut<'_> {
     /// surface triangle, ascending.
     // Out of line (one call per piece / per fracture): no cost, and profiles see it.
     #[inline(never)]
-    pub(crate) fn build_caps(&mut self, touched: &[(u32, u32)]) -> Result<Caps, FractureError> {
-        let mut ctx = CapCtx {
+    pub(crate) fn build_caps(
+        &mut self,
+        touched: &[(u32, u32)],
+        scratch: &mut CapScratch,
+    ) -> Result<Caps, FractureError> {
+        let data = CapData {
             segs: Grouped::new(self.cx.faces.len(), &self.segs),
             crossings: Grouped::new(self.cx.edges.len(), &self.crossings),
-            winding: FxMap::default(),
-            path: Vec::new(),
-            directed: Vec::new(),
-            on: Vec::new(),
-            local: Vec::new(),
-            serial: 0,
-            verts: Vec::new(),
-            pts: Vec::new(),
-            idx_loops: Vec::new(),
-            chain: ChainScratch::default(),
         };
+        let ctx = scratch.main.begin();
         // (face, comp) pairs, sorted and deduplicated below.
         let mut needed: Vec<(u32, u32)> = Vec::new();
         for &(c, k) in touched {
@@ -178,7 +199,7 @@ impl Cut<'_> {
                 let Some(&v) = cell.vertices.first() else {
                     continue;
                 };
-                if self.winding_at(&mut ctx, v, k as u32) > 0 {
+                if self.winding_at(&data, ctx, v, k as u32) > 0 {
                     full_cells.push((c as u32, k as u32));
                     for &f in &cell.faces {
                         needed.push((f, k as u32));
@@ -188,43 +209,62 @@ impl Cut<'_> {
         }
         needed.sort_unstable();
         needed.dedup();
+        // The face corners, made pool vertices here in the order the caps would meet them
+        // (so the numbering does not depend on how the caps are shared out); a cap then
+        // only reads the pool.
+        for &(f, _) in &needed {
+            for &u in &self.cx.faces[f as usize].cycle {
+                self.corner_vertex(u);
+            }
+        }
+        let this = &*self;
+        let mut outcomes: Vec<CapOutcome> = Vec::new();
+        #[cfg(feature = "parallel")]
+        if self.options.parallel && rayon::current_num_threads() > 1 {
+            let runs = this.cap_runs(&data, &needed);
+            if runs.len() > 1 {
+                use rayon::prelude::*;
+                // One context per thread of the pool, taken by the runs that thread
+                // executes (its stamp array stays warm in that thread's cache).
+                let spare = &mut scratch.spare;
+                spare.resize_with(rayon::current_num_threads(), Default::default);
+                for c in spare.iter_mut() {
+                    c.get_mut().unwrap_or_else(|e| e.into_inner()).begin();
+                }
+                let spare = &*spare;
+                let done: Vec<Result<Vec<CapOutcome>, FractureError>> = runs
+                    .par_iter()
+                    .map(|run| {
+                        let i = rayon::current_thread_index().unwrap_or(0) % spare.len();
+                        let mut ctx = spare[i].lock().unwrap_or_else(|e| e.into_inner());
+                        needed[run.clone()]
+                            .iter()
+                            .map(|&(f, k)| this.cap(&data, &mut ctx, f, k))
+                            .collect()
+                    })
+                    .collect();
+                for run in done {
+                    outcomes.extend(run?);
+                }
+            }
+        }
+        if outcomes.is_empty() {
+            for &(f, k) in &needed {
+                outcomes.push(this.cap(&data, ctx, f, k)?);
+            }
+        }
         let mut caps = Vec::with_capacity(needed.len());
         let (mut fallbacks, mut failures) = (0, 0);
-        // In the parallel cut the loops are found here, in order, and the triangulations
-        // of big caps (see `CapJob::MIN_EDGES`) run on rayon's threads afterwards; small
-        // ones are triangulated in place, where a job would cost more than it saves.
-        let mut jobs: Option<Vec<CapJob>> = None;
-        #[cfg(feature = "parallel")]
-        if self.options.parallel && rayon::current_num_threads() > 1 && needed.len() > 1 {
-            jobs = Some(Vec::new());
-        }
-        // The cap (index in `caps`) of every job.
-        let mut job_caps: Vec<usize> = Vec::new();
-        for (f, k) in needed {
-            let queued = jobs.as_ref().map_or(0, Vec::len);
-            match self.cap(&mut ctx, f, k, jobs.as_mut())? {
+        for outcome in outcomes {
+            match outcome {
                 CapOutcome::Cap(cap, fell_back) => {
                     fallbacks += usize::from(fell_back);
-                    if jobs.as_ref().map_or(0, Vec::len) > queued {
-                        job_caps.push(caps.len());
-                    }
                     caps.push(cap);
                 }
                 CapOutcome::Empty => {}
                 CapOutcome::Inconsistent => failures += 1,
             }
         }
-        #[cfg(feature = "parallel")]
-        if let Some(jobs) = jobs {
-            use rayon::prelude::*;
-            let done: Vec<(Vec<[u32; 3]>, bool)> = jobs.par_iter().map(CapJob::run).collect();
-            for (&ci, (tris, fell_back)) in job_caps.iter().zip(done) {
-                fallbacks += usize::from(fell_back);
-                caps[ci].tris = tris;
-            }
-        }
-        #[cfg(not(feature = "parallel"))]
-        let _ = (jobs, job_caps);
         Ok(Caps {
             caps,
             full_cells,
@@ -233,21 +273,43 @@ impl Cut<'_> {
         })
     }
 
-    /// The cap of face `f` for component `comp`. With `jobs`, a big cap's triangulation is
-    /// left to the caller: the cap comes back without triangles and its job is pushed.
+    /// Contiguous runs of `needed` of about equal work (a face's cut segments and
+    /// corners), a few per thread of rayon's pool; a single run when there is too little
+    /// to share.
+    #[cfg(feature = "parallel")]
+    fn cap_runs(&self, data: &CapData, needed: &[(u32, u32)]) -> Vec<std::ops::Range<usize>> {
+        /// Least work worth a second thread, in loop edges (some tens of microseconds).
+        const MIN_WORK: u64 = 1000;
+        let work: Vec<u64> = needed
+            .iter()
+            .map(|&(f, _)| {
+                (data.segs.get(f).len() + self.cx.faces[f as usize].cycle.len()) as u64 + 8
+            })
+            .collect();
+        let total: u64 = work.iter().sum();
+        if needed.len() < 2 || total < MIN_WORK {
+            return std::iter::once(0..needed.len()).collect();
+        }
+        super::cut::balanced_runs(
+            &work,
+            rayon::current_num_threads() * super::cut::RUNS_PER_THREAD,
+        )
+    }
+
+    /// The cap of face `f` for component `comp` (its corners already in the pool).
     fn cap(
-        &mut self,
+        &self,
+        data: &CapData,
         ctx: &mut CapCtx,
         f: u32,
         comp: u32,
-        jobs: Option<&mut Vec<CapJob>>,
     ) -> Result<CapOutcome, FractureError> {
         let cx = self.cx;
         let face = &cx.faces[f as usize];
         let mut directed = std::mem::take(&mut ctx.directed);
         let mut on = std::mem::take(&mut ctx.on);
         directed.clear();
-        for s in ctx.segs.get(f).iter().filter(|s| s.comp == comp) {
+        for s in data.segs.get(f).iter().filter(|s| s.comp == comp) {
             directed.push((s.to, s.from));
         }
         let n = face.cycle.len();
@@ -255,12 +317,11 @@ impl Cut<'_> {
             let (u, v, e) = (face.cycle[i], face.cycle[(i + 1) % n], face.edges[i]);
             let edge = &cx.edges[e as usize];
             let dir: i32 = if edge.a == u { 1 } else { -1 };
-            let pu = self.corner_vertex(u);
-            let pv = self.corner_vertex(v);
+            let (pu, pv) = (self.corner_id(u)?, self.corner_id(v)?);
             let (a, b) = (self.pool.pos[pu as usize], self.pool.pos[pv as usize]);
             on.clear();
             on.extend(
-                ctx.crossings
+                data.crossings
                     .get(e)
                     .iter()
                     .filter(|c| c.comp == comp)
@@ -270,7 +331,7 @@ impl Cut<'_> {
                     }),
             );
             let mut w = if on.is_empty() {
-                self.winding_at(ctx, u, comp)
+                self.winding_at(data, ctx, u, comp)
             } else {
                 on.sort_by(|x, y| x.0.total_cmp(&y.0));
                 let mut s = 0;
@@ -361,23 +422,6 @@ impl Cut<'_> {
             let d = self.pool.pos[p as usize] - origin;
             DVec2::new(d.dot(ax), d.dot(ay))
         }));
-        if let Some(jobs) = jobs.filter(|_| n_edges >= CapJob::MIN_EDGES) {
-            jobs.push(CapJob {
-                pts: pts.clone(),
-                loops: idx_loops.to_vec(),
-                verts: verts.clone(),
-                capacity: n_edges + 2 * idx_loops.len(),
-            });
-            return Ok(CapOutcome::Cap(
-                Cap {
-                    face: f,
-                    comp,
-                    tris: Vec::new(),
-                    normal,
-                },
-                false,
-            ));
-        }
         // A polygon of n corners has n − 2 triangles, each hole bridged two more.
         let mut tris = Vec::with_capacity(n_edges + 2 * idx_loops.len());
         let fell_back = triangulate(pts, idx_loops, &mut tris);
@@ -393,32 +437,6 @@ impl Cut<'_> {
             },
             fell_back,
         ))
-    }
-}
-
-/// A cap's triangulation, deferred (parallel cut): its points in the face plane, its
-/// loops over them, and their pool vertices.
-struct CapJob {
-    pts: Vec<DVec2>,
-    loops: Vec<Vec<u32>>,
-    verts: Vec<u32>,
-    capacity: usize,
-}
-
-impl CapJob {
-    /// Loop edges of the smallest cap triangulated as a job: a few tens of microseconds
-    /// of ear clipping, well above what handing it to another thread costs.
-    const MIN_EDGES: usize = 128;
-
-    /// The cap's triangles over pool vertices, and whether the fallback was needed.
-    #[cfg(feature = "parallel")]
-    fn run(&self) -> (Vec<[u32; 3]>, bool) {
-        let mut tris = Vec::with_capacity(self.capacity);
-        let fell_back = triangulate(&self.pts, &self.loops, &mut tris);
-        for t in &mut tris {
-            *t = t.map(|i| self.verts[i as usize]);
-        }
-        (tris, fell_back)
     }
 }
 

@@ -1347,6 +1347,13 @@ impl<'a> Cut<'a> {
         ))
     }
 
+    /// The pool vertex of complex vertex `v`, made by [`Cut::corner_vertex`] before.
+    pub(crate) fn corner_id(&self, v: u32) -> Result<u32, FractureError> {
+        self.pool.get(Key::Corner(v)).ok_or_else(|| {
+            FractureError::Internal("a cap corner was not made a pool vertex".into())
+        })
+    }
+
     /// The world position of a complex vertex, through the pool.
     pub fn corner_vertex(&mut self, v: u32) -> u32 {
         if let Some(id) = self.pool.get(Key::Corner(v)) {
