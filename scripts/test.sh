@@ -15,6 +15,8 @@ cargo fmt --all --check
 
 step "cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
+# The core without its default `parallel` feature (the sequential cut alone).
+cargo clippy -p shardfall --no-default-features --features io --lib -- -D warnings
 
 step "cargo test"
 # Property tests draw from a fixed seed here, so a CI run is reproducible; run

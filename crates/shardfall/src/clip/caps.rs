@@ -218,41 +218,17 @@ impl Cut<'_> {
             }
         }
         let this = &*self;
-        let mut outcomes: Vec<CapOutcome> = Vec::new();
-        #[cfg(feature = "parallel")]
-        if self.options.parallel && rayon::current_num_threads() > 1 {
-            let runs = this.cap_runs(&data, &needed);
-            if runs.len() > 1 {
-                use rayon::prelude::*;
-                // One context per thread of the pool, taken by the runs that thread
-                // executes (its stamp array stays warm in that thread's cache).
-                let spare = &mut scratch.spare;
-                spare.resize_with(rayon::current_num_threads(), Default::default);
-                for c in spare.iter_mut() {
-                    c.get_mut().unwrap_or_else(|e| e.into_inner()).begin();
+        let outcomes = match this.caps_shared(&data, &needed, scratch) {
+            Some(outcomes) => outcomes?,
+            None => {
+                let ctx = &mut scratch.main;
+                let mut outcomes = Vec::with_capacity(needed.len());
+                for &(f, k) in &needed {
+                    outcomes.push(this.cap(&data, ctx, f, k)?);
                 }
-                let spare = &*spare;
-                let done: Vec<Result<Vec<CapOutcome>, FractureError>> = runs
-                    .par_iter()
-                    .map(|run| {
-                        let i = rayon::current_thread_index().unwrap_or(0) % spare.len();
-                        let mut ctx = spare[i].lock().unwrap_or_else(|e| e.into_inner());
-                        needed[run.clone()]
-                            .iter()
-                            .map(|&(f, k)| this.cap(&data, &mut ctx, f, k))
-                            .collect()
-                    })
-                    .collect();
-                for run in done {
-                    outcomes.extend(run?);
-                }
+                outcomes
             }
-        }
-        if outcomes.is_empty() {
-            for &(f, k) in &needed {
-                outcomes.push(this.cap(&data, ctx, f, k)?);
-            }
-        }
+        };
         let mut caps = Vec::with_capacity(needed.len());
         let (mut fallbacks, mut failures) = (0, 0);
         for outcome in outcomes {
@@ -271,6 +247,63 @@ impl Cut<'_> {
             fallbacks,
             failures,
         })
+    }
+
+    /// The caps of `needed`, in order, computed in runs on rayon's threads (one context
+    /// per thread of the pool, taken by the runs that thread executes, so its stamp array
+    /// stays warm in that thread's cache); `None` when the cut is not parallel or too
+    /// small to share.
+    #[cfg(feature = "parallel")]
+    fn caps_shared(
+        &self,
+        data: &CapData,
+        needed: &[(u32, u32)],
+        scratch: &mut CapScratch,
+    ) -> Option<Result<Vec<CapOutcome>, FractureError>> {
+        use rayon::prelude::*;
+        if !self.options.parallel || rayon::current_num_threads() < 2 {
+            return None;
+        }
+        let runs = self.cap_runs(data, needed);
+        if runs.len() < 2 {
+            return None;
+        }
+        let spare = &mut scratch.spare;
+        spare.resize_with(rayon::current_num_threads(), Default::default);
+        for c in spare.iter_mut() {
+            c.get_mut().unwrap_or_else(|e| e.into_inner()).begin();
+        }
+        let spare = &*spare;
+        let done: Vec<Result<Vec<CapOutcome>, FractureError>> = runs
+            .par_iter()
+            .map(|run| {
+                let i = rayon::current_thread_index().unwrap_or(0) % spare.len();
+                let mut ctx = spare[i].lock().unwrap_or_else(|e| e.into_inner());
+                needed[run.clone()]
+                    .iter()
+                    .map(|&(f, k)| self.cap(data, &mut ctx, f, k))
+                    .collect()
+            })
+            .collect();
+        let mut outcomes = Vec::with_capacity(needed.len());
+        for run in done {
+            match run {
+                Ok(run) => outcomes.extend(run),
+                Err(e) => return Some(Err(e)),
+            }
+        }
+        Some(Ok(outcomes))
+    }
+
+    /// Without the `parallel` feature the caps are always made on this thread.
+    #[cfg(not(feature = "parallel"))]
+    fn caps_shared(
+        &self,
+        _: &CapData,
+        _: &[(u32, u32)],
+        _: &mut CapScratch,
+    ) -> Option<Result<Vec<CapOutcome>, FractureError>> {
+        None
     }
 
     /// Contiguous runs of `needed` of about equal work (a face's cut segments and

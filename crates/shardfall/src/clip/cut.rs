@@ -109,6 +109,7 @@ impl Pool {
     }
 
     /// An empty worker pool whose vertices are numbered from `base` (the welded count).
+    #[cfg(feature = "parallel")]
     fn worker(base: usize, mut reuse: Pool) -> Self {
         reuse.map.clear();
         reuse.pos.clear();
