@@ -39,12 +39,17 @@ pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32;
 /// a non-convex one there (the one farthest from the diagonal has both neighbours on the
 /// diagonal's side and the polygon's inside beyond it), and clipping an ear only narrows
 /// its neighbours' corners, so no corner turns reflex later. The next ear is sought two
-/// corners on, as in earcut, which avoids long fans of slivers.
+/// corners on, as in earcut, which avoids long fans of slivers. The corners to check are
+/// kept sorted by their z-order (Morton) key in the loop's box, as earcut does: the corners
+/// in an ear's bounding box have keys between those of the box's corners, so an ear looks
+/// only at that range (any corner in its triangle blocks it: the order they are looked at
+/// in decides nothing).
 ///
 /// Returns false, with `out` as it was, when a loop has no ear left (it is not simple once
-/// rounded to 2D, or degenerate), when some loop is a hole or too short, or when the tests
-/// pass a budget linear in the loop's size (many reflex corners near many ears): the
-/// constrained Delaunay path then decides.
+/// rounded to 2D, or degenerate), when some loop is a hole or too short, or when the
+/// corners looked at pass a budget linear in the loop's size (many reflex corners near
+/// many ears; a fraction of what the constrained Delaunay path would cost): that path then
+/// decides.
 fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
     let start = out.len();
     let orient_exact = |a: DVec2, b: DVec2, c: DVec2| {
@@ -56,7 +61,7 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
     };
     let mut p: Vec<DVec2> = Vec::new();
     let (mut prev, mut next) = (Vec::new(), Vec::new());
-    let mut reflex: Vec<u32> = Vec::new();
+    let mut reflex: Vec<(u32, u32)> = Vec::new();
     let mut alive: Vec<bool> = Vec::new();
     for l in loops {
         let n = l.len();
@@ -76,13 +81,17 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
         next.extend((0..n as u32).map(|i| if i + 1 == n as u32 { 0 } else { i + 1 }));
         alive.clear();
         alive.resize(n, true);
+        // Small loops (most caps) scan their few reflex corners whole, as earcut does.
+        let zkey = (n >= ZOrder::MIN_CORNERS).then(|| ZOrder::new(&p));
+        let key = |q: DVec2| zkey.as_ref().map_or(0, |z| z.key(q));
         reflex.clear();
         reflex.extend(
             (0..n)
                 .filter(|&i| orient_exact(p[prev[i] as usize], p[i], p[next[i] as usize]) <= 0.0)
-                .map(|i| i as u32),
+                .map(|i| (key(p[i]), i as u32)),
         );
-        let mut budget = 128 * n + 1024;
+        reflex.sort_unstable();
+        let mut budget = 64 * n + 1024;
         let mut remaining = n;
         let mut ear = 0u32;
         let mut stop = ear;
@@ -92,7 +101,17 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
             let mut is_ear = orient_exact(pa, pb, pc) > 0.0;
             if is_ear {
                 let (lo, hi) = (pa.min(pb).min(pc), pa.max(pb).max(pc));
-                for &r in &reflex {
+                let (zlo, zhi) = match &zkey {
+                    Some(z) => (z.key(lo), z.key(hi)),
+                    None => (0, 0),
+                };
+                let from = reflex.partition_point(|&(z, _)| z < zlo);
+                let mut looked = 1;
+                for &(z, r) in &reflex[from..] {
+                    if z > zhi {
+                        break;
+                    }
+                    looked += 1;
                     let q = p[r as usize];
                     if q.x < lo.x || q.x > hi.x || q.y < lo.y || q.y > hi.y {
                         continue;
@@ -108,7 +127,7 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
                         break;
                     }
                 }
-                budget = budget.saturating_sub(reflex.len() / 8 + 1);
+                budget = budget.saturating_sub(looked);
             }
             if budget == 0 {
                 out.truncate(start);
@@ -121,7 +140,7 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
                 prev[c as usize] = a;
                 remaining -= 1;
                 if remaining < reflex.len() * 2 {
-                    reflex.retain(|&r| alive[r as usize]);
+                    reflex.retain(|&(_, r)| alive[r as usize]);
                 }
                 ear = next[c as usize];
                 stop = ear;
@@ -141,6 +160,44 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
         out.push([l[a as usize], l[b as usize], l[c as usize]]);
     }
     true
+}
+
+/// Z-order (Morton) keys of points in a box: 16 bits per axis, interleaved. Monotonic in
+/// each coordinate (the quantisation floors and clamps), so a point in an axis-aligned box
+/// has a key between the keys of the box's lowest and highest corners.
+struct ZOrder {
+    min: DVec2,
+    scale: f64,
+}
+
+impl ZOrder {
+    /// Corners of the smallest loop worth the keys.
+    const MIN_CORNERS: usize = 80;
+
+    fn new(p: &[DVec2]) -> Self {
+        let (mut min, mut max) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for &q in p {
+            min = min.min(q);
+            max = max.max(q);
+        }
+        let extent = (max - min).max_element();
+        let scale = if extent > 0.0 { 65535.0 / extent } else { 0.0 };
+        ZOrder { min, scale }
+    }
+
+    fn key(&self, q: DVec2) -> u32 {
+        let cell = |v: f64| ((v * self.scale).floor().clamp(0.0, 65535.0)) as u32;
+        spread(cell(q.x - self.min.x)) | (spread(cell(q.y - self.min.y)) << 1)
+    }
+}
+
+/// The low 16 bits of `v`, spread to the even bits.
+fn spread(v: u32) -> u32 {
+    let mut v = v & 0xffff;
+    v = (v | (v << 8)) & 0x00ff_00ff;
+    v = (v | (v << 4)) & 0x0f0f_0f0f;
+    v = (v | (v << 2)) & 0x3333_3333;
+    (v | (v << 1)) & 0x5555_5555
 }
 
 fn orient(a: DVec2, b: DVec2, c: DVec2) -> f64 {
@@ -690,6 +747,47 @@ mod tests {
             let [a, b, c] = t.map(|i| pts[i as usize]);
             assert!(orient(a, b, c) > 0.0);
         }
+    }
+
+    /// `n` corners around the unit circle at pseudo-random radii in `[1 − depth, 1]`.
+    fn jagged(n: usize, depth: f64) -> Vec<DVec2> {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        (0..n)
+            .map(|k| {
+                seed = seed
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let r = 1.0 - depth * (seed >> 11) as f64 / (1u64 << 53) as f64;
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                DVec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn ear_clipping_takes_a_big_rough_loop_and_gives_up_on_spikes() {
+        // 5,000 corners, about half of them reflex, a few per cent of the radius deep (a
+        // rough cut through a scan): each ear looks only at the reflex corners of its
+        // z-order range, within the budget.
+        let n = 5000;
+        let l: Vec<u32> = (0..n as u32).collect();
+        let pts = jagged(n, 0.02);
+        let mut out = Vec::new();
+        assert!(ear_clip_exact(&pts, std::slice::from_ref(&l), &mut out));
+        assert_eq!(out.len(), n - 2);
+        assert!(exact_boundary(std::slice::from_ref(&l), &out));
+        assert!((area(&pts, &out) - signed_area(&pts, &l)).abs() < 1e-9);
+        // Spikes half the radius deep: the ears grow long and look at most reflex
+        // corners, so the clipping gives up within its budget and the CDT takes the cap.
+        let pts = jagged(n, 0.5);
+        let mut out = Vec::new();
+        assert!(!ear_clip_exact(&pts, std::slice::from_ref(&l), &mut out));
+        assert!(out.is_empty());
+        assert!(!check(
+            &pts,
+            std::slice::from_ref(&l),
+            signed_area(&pts, &l)
+        ));
     }
 
     #[test]
