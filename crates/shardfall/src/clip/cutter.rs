@@ -698,6 +698,24 @@ fn separation(points: &[glam::DVec3]) -> f64 {
 /// [`weld_on_grid`], which then finds the same weld or the same error). With `apart`
 /// (the vertices are known to be further apart than the grid can merge) no table is
 /// needed; with `parallel` too, the points are computed on rayon's threads.
+/// The grid points of `welded` into `out` (as long), or false when one is not finite or
+/// outside the grid's box. One loop over a run, so that the rotation's per-placement terms
+/// are taken out of it.
+#[inline(never)]
+fn snap_run(welded: &[glam::DVec3], placement: &Placement, out: &mut [Coord]) -> bool {
+    let limit = BOX_UNITS * 0.999;
+    for (g, p) in out.iter_mut().zip(welded) {
+        let q = placement.to_pattern(*p);
+        // NaN fails this test too.
+        if q.abs().max_element() < limit {
+            *g = snap(q);
+        } else {
+            return false;
+        }
+    }
+    true
+}
+
 fn snap_welded(
     welded: &[glam::DVec3],
     placement: &Placement,
@@ -706,41 +724,19 @@ fn snap_welded(
 ) -> Option<Vec<Coord>> {
     let limit = BOX_UNITS * 0.999;
     if apart {
-        let one = |p: &glam::DVec3| {
-            let q = placement.to_pattern(*p);
-            let e = q.abs().max_element();
-            // NaN fails this test too.
-            (e < limit).then(|| snap(q))
-        };
+        let mut grid: Vec<Coord> = vec![[0; 3]; welded.len()];
         #[cfg(feature = "parallel")]
         if parallel && welded.len() >= 4096 {
             use rayon::prelude::*;
-            // Into a vector of the final size, in chunks (collecting into `Option<Vec>`
-            // gathers a list of pieces and then copies them).
             const CHUNK: usize = 1024;
-            let mut grid: Vec<Coord> = vec![[0; 3]; welded.len()];
             let ok = grid
                 .par_chunks_mut(CHUNK)
                 .zip(welded.par_chunks(CHUNK))
-                .all(|(g, w)| {
-                    for (g, p) in g.iter_mut().zip(w) {
-                        match one(p) {
-                            Some(c) => *g = c,
-                            None => return false,
-                        }
-                    }
-                    true
-                });
+                .all(|(g, w)| snap_run(w, placement, g));
             return ok.then_some(grid);
         }
         let _ = parallel;
-        // A loop into a vector of the final size: collecting into `Option<Vec>` cannot
-        // know the length, and grows (and copies) the vector as it goes.
-        let mut grid = Vec::with_capacity(welded.len());
-        for p in welded {
-            grid.push(one(p)?);
-        }
-        return Some(grid);
+        return snap_run(welded, placement, &mut grid).then_some(grid);
     }
     let mut extent: f64 = 0.0;
     let n = welded.len();
