@@ -218,7 +218,12 @@ impl Cut<'_> {
             }
         }
         let this = &*self;
-        let outcomes = match this.caps_shared(&data, &needed, scratch) {
+        #[cfg(feature = "parallel")]
+        let shared = this.caps_shared(&data, &needed, scratch);
+        // Without the `parallel` feature the caps are always made on this thread.
+        #[cfg(not(feature = "parallel"))]
+        let shared: Option<Result<Vec<CapOutcome>, FractureError>> = None;
+        let outcomes = match shared {
             Some(outcomes) => outcomes?,
             None => {
                 let ctx = &mut scratch.main;
@@ -293,17 +298,6 @@ impl Cut<'_> {
             }
         }
         Some(Ok(outcomes))
-    }
-
-    /// Without the `parallel` feature the caps are always made on this thread.
-    #[cfg(not(feature = "parallel"))]
-    fn caps_shared(
-        &self,
-        _: &CapData,
-        _: &[(u32, u32)],
-        _: &mut CapScratch,
-    ) -> Option<Result<Vec<CapOutcome>, FractureError>> {
-        None
     }
 
     /// Contiguous runs of `needed` of about equal work (a face's cut segments and

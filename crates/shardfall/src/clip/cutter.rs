@@ -585,7 +585,6 @@ fn weld_on_grid(
     mesh: &Mesh,
     placement: &Placement,
 ) -> Result<(Vec<Coord>, Topology), FractureError> {
-    let limit = BOX_UNITS * 0.999;
     let mut extent: f64 = 0.0;
     let n = mesh.positions.len();
     let bits = (2 * n).max(16).next_power_of_two().trailing_zeros();
@@ -597,8 +596,11 @@ fn weld_on_grid(
     for p in &mesh.positions {
         let q = placement.to_pattern(*p);
         extent = extent.max(q.abs().max_element());
-        if extent.is_nan() || extent >= limit {
-            return Err(FractureError::ExtentTooLarge { extent, limit });
+        if extent.is_nan() || extent >= LIMIT {
+            return Err(FractureError::ExtentTooLarge {
+                extent,
+                limit: LIMIT,
+            });
         }
         let g = snap(q);
         let mut i = grid_slot(&g, bits);
@@ -693,21 +695,19 @@ fn separation(points: &[glam::DVec3]) -> f64 {
     best * (1.0 - 1e-9)
 }
 
-/// The grid points of a prepared mesh's welded vertices, when the grid welds none of
-/// them together and the mesh fits the box; `None` otherwise (the caller falls back to
-/// [`weld_on_grid`], which then finds the same weld or the same error). With `apart`
-/// (the vertices are known to be further apart than the grid can merge) no table is
-/// needed; with `parallel` too, the points are computed on rayon's threads.
+/// How far from the impact (pattern units, per coordinate) a mesh vertex may lie: inside
+/// the complex's box, with a margin.
+const LIMIT: f64 = BOX_UNITS * 0.999;
+
 /// The grid points of `welded` into `out` (as long), or false when one is not finite or
 /// outside the grid's box. One loop over a run, so that the rotation's per-placement terms
 /// are taken out of it.
 #[inline(never)]
 fn snap_run(welded: &[glam::DVec3], placement: &Placement, out: &mut [Coord]) -> bool {
-    let limit = BOX_UNITS * 0.999;
     for (g, p) in out.iter_mut().zip(welded) {
         let q = placement.to_pattern(*p);
         // NaN fails this test too.
-        if q.abs().max_element() < limit {
+        if q.abs().max_element() < LIMIT {
             *g = snap(q);
         } else {
             return false;
@@ -716,13 +716,17 @@ fn snap_run(welded: &[glam::DVec3], placement: &Placement, out: &mut [Coord]) ->
     true
 }
 
+/// The grid points of a prepared mesh's welded vertices, when the grid welds none of
+/// them together and the mesh fits the box; `None` otherwise (the caller falls back to
+/// [`weld_on_grid`], which then finds the same weld or the same error). With `apart`
+/// (the vertices are known to be further apart than the grid can merge) no table is
+/// needed; with `parallel` too, the points are computed on rayon's threads.
 fn snap_welded(
     welded: &[glam::DVec3],
     placement: &Placement,
     apart: bool,
     parallel: bool,
 ) -> Option<Vec<Coord>> {
-    let limit = BOX_UNITS * 0.999;
     if apart {
         let mut grid: Vec<Coord> = vec![[0; 3]; welded.len()];
         #[cfg(feature = "parallel")]
@@ -747,7 +751,7 @@ fn snap_welded(
     for p in welded {
         let q = placement.to_pattern(*p);
         extent = extent.max(q.abs().max_element());
-        if extent.is_nan() || extent >= limit {
+        if extent.is_nan() || extent >= LIMIT {
             return None;
         }
         let g = snap(q);

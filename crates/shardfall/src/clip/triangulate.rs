@@ -51,6 +51,12 @@ pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32;
 /// many ears; a fraction of what the constrained Delaunay path would cost): that path then
 /// decides.
 fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
+    // Every loop a region of its own, checked before any is clipped.
+    if loops.iter().any(|l| {
+        l.len() < 3 || l.iter().any(|&i| !pts[i as usize].is_finite()) || signed_area(pts, l) <= 0.0
+    }) {
+        return false;
+    }
     let start = out.len();
     let orient_exact = |a: DVec2, b: DVec2, c: DVec2| {
         robust::orient2d(
@@ -65,16 +71,8 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
     let mut alive: Vec<bool> = Vec::new();
     for l in loops {
         let n = l.len();
-        if n < 3 || l.iter().any(|&i| !pts[i as usize].is_finite()) {
-            out.truncate(start);
-            return false;
-        }
         p.clear();
         p.extend(l.iter().map(|&i| pts[i as usize]));
-        if signed_area(pts, l) <= 0.0 {
-            out.truncate(start);
-            return false;
-        }
         prev.clear();
         next.clear();
         prev.extend((0..n as u32).map(|i| if i == 0 { n as u32 - 1 } else { i - 1 }));
