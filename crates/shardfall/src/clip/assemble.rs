@@ -2,7 +2,7 @@
 //! into connected pieces, attach attributes, compute mass properties and bonds.
 
 use super::caps::{CapScratch, Caps};
-use super::cut::{Attr, Cut, FxMap, WHOLE};
+use super::cut::{Attr, Cut, FxMap, CLIPPED, MAX_TRIANGLES, WHOLE_BIT};
 use super::{FractureError, FractureStats};
 use crate::fragment::mass::{volume_is_rounding, MassSums};
 use crate::fragment::{Bond, Fragment, FragmentSet, MassProperties};
@@ -18,40 +18,72 @@ impl Cut<'_> {
         buffers: &mut super::cut::Buffers,
     ) -> Result<(FragmentSet, FractureStats), FractureError> {
         let tc = std::time::Instant::now();
-        // Surface triangles grouped by (cell, comp): a counting sort by cell (stable, so a
-        // group keeps triangle order), then a stable sort by component inside each cell
-        // (one linear pass for the usual one-component mesh).
+        // Surface triangles (whole ones and clipped pieces) grouped by (cell, comp): a
+        // counting sort by cell in triangle order (a clipped triangle's pieces in the order
+        // they were made), then a stable sort by component inside each cell (one linear
+        // pass for the usual one-component mesh). An entry is a whole triangle's index with
+        // `WHOLE_BIT` set, or a piece's index in `surf`.
+        if self.surf.len() >= MAX_TRIANGLES {
+            return Err(FractureError::TooLarge {
+                triangles: self.surf.len(),
+                limit: MAX_TRIANGLES,
+            });
+        }
         let ncells = self.cx.cells.len();
+        let tri_cell = &self.tri_cell;
         let mut cell_start = vec![0u32; ncells + 1];
+        for &c in tri_cell {
+            if let Some(n) = cell_start.get_mut(c as usize + 1) {
+                *n += 1;
+            }
+        }
         for t in &self.surf {
             cell_start[t.cell as usize + 1] += 1;
         }
         for c in 0..ncells {
             cell_start[c + 1] += cell_start[c];
         }
-        let mut order = vec![0u32; self.surf.len()];
+        let mut order = vec![0u32; cell_start[ncells] as usize];
         {
             let mut fill = cell_start.clone();
-            for (i, t) in self.surf.iter().enumerate() {
-                order[fill[t.cell as usize] as usize] = i as u32;
-                fill[t.cell as usize] += 1;
+            let mut piece = 0usize;
+            for (t, &c) in tri_cell.iter().enumerate() {
+                if (c as usize) < ncells {
+                    order[fill[c as usize] as usize] = t as u32 | WHOLE_BIT;
+                    fill[c as usize] += 1;
+                } else if c == CLIPPED {
+                    while let Some(p) = self.surf.get(piece).filter(|p| p.source == t as u32) {
+                        order[fill[p.cell as usize] as usize] = piece as u32;
+                        fill[p.cell as usize] += 1;
+                        piece += 1;
+                    }
+                }
             }
         }
+        let key = |e: u32| -> (u32, u32) {
+            if e & WHOLE_BIT != 0 {
+                let t = (e & !WHOLE_BIT) as usize;
+                (tri_cell[t], self.comp_of_tri[t])
+            } else {
+                let p = &self.surf[e as usize];
+                (p.cell, p.comp)
+            }
+        };
         if self.comps > 1 {
             for c in 0..ncells {
                 let slice = &mut order[cell_start[c] as usize..cell_start[c + 1] as usize];
                 if slice.len() > 1 {
-                    slice.sort_by_key(|&i| self.surf[i as usize].comp);
+                    slice.sort_by_key(|&e| key(e).1);
                 }
             }
         }
         // (cell, comp) of every group with a surface triangle, ascending, and its range.
         let mut touched: Vec<(u32, u32)> = Vec::new();
         let mut ranges: Vec<(u32, u32)> = Vec::new();
-        for (i, &si) in order.iter().enumerate() {
-            let t = &self.surf[si as usize];
-            if touched.last() != Some(&(t.cell, t.comp)) {
-                touched.push((t.cell, t.comp));
+        for (i, &e) in order.iter().enumerate() {
+            let k = key(e);
+            if touched.last() != Some(&k) {
+                touched.push(k);
                 ranges.push((i as u32, i as u32));
             }
             if let Some(r) = ranges.last_mut() {
@@ -157,7 +189,7 @@ impl Cut<'_> {
                 });
             }
         }
-        if std::env::var_os("SHARDFALL_PROFILE").is_some() {
+        if self.profile {
             eprintln!(
                 "  caps {:.2} pieces {:.2}",
                 (tc1 - tc).as_secs_f64() * 1e3,
@@ -413,13 +445,15 @@ impl Cut<'_> {
         // Out of the scratch while the surface is built, so that the compiler sees the
         // vertex pushes cannot move it (no reload per corner).
         let mut orig_ids = std::mem::take(&mut sc.orig);
-        for &si in surf_ids {
-            let t = &self.surf[si as usize];
-            let v = t.v;
+        let topo = self.topo;
+        for &e in surf_ids {
             let mut tri = [0u32; 3];
-            if t.attr == WHOLE {
-                // A triangle copied whole: original corners only.
-                let orig = src.indices[t.source as usize];
+            let source = if e & WHOLE_BIT != 0 {
+                // A triangle copied whole: original corners only (welded vertices are
+                // their own pool vertices).
+                let t = (e & !WHOLE_BIT) as usize;
+                let orig = src.indices[t];
+                let v = topo.triangles[t];
                 for k in 0..3 {
                     let o = orig[k] as usize;
                     let [seen, idx] = orig_ids[o];
@@ -433,10 +467,13 @@ impl Cut<'_> {
                         id
                     };
                 }
+                t
             } else {
+                let t = &self.surf[e as usize];
                 tri = self.clipped_corners(&mut g, sc, &mut orig_ids, t);
-            }
-            g.triangle(sc, tri, src.surfaces[t.source as usize]);
+                t.source as usize
+            };
+            g.triangle(sc, tri, src.surfaces[source]);
         }
         sc.orig = orig_ids;
         let uv_scale = self.options.uv_scale;

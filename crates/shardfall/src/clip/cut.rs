@@ -152,15 +152,15 @@ pub(crate) enum Attr {
     Bary([u32; 3], [f64; 3]),
 }
 
-/// A triangle of the original surface inside one cell.
+/// A piece of a clipped triangle of the original surface, inside one cell (triangles
+/// wholly inside one cell are not listed: [`Cut::tri_cell`] holds their cell).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SurfTri {
     pub cell: u32,
     pub comp: u32,
     pub source: u32,
     pub v: [u32; 3],
-    /// Index into [`Cut::surf_attrs`], or [`WHOLE`]: the source triangle's own corners
-    /// (most triangles; kept out of line so this stays small).
+    /// Index into [`Cut::surf_attrs`] (kept out of line so this stays small).
     pub attr: u32,
 }
 
@@ -173,11 +173,29 @@ const SHRINK: f64 = 1.0 - 1e-9;
 #[cfg(feature = "parallel")]
 pub(crate) const RUNS_PER_THREAD: usize = 4;
 
+/// Triangles per chunk of the parallel classification.
+#[cfg(feature = "parallel")]
+const CLASSIFY_CHUNK: usize = 4096;
+
 /// Component of an input triangle left out of the cut (one of a reversed pair).
 pub(crate) const DROPPED: u32 = u32::MAX;
 
-/// [`SurfTri::attr`] of a triangle copied whole.
-pub(crate) const WHOLE: u32 = u32::MAX;
+/// [`Cut::tri_cell`] of a triangle left out: degenerate on the weld (a repeated corner).
+pub(crate) const DEGENERATE: u32 = u32::MAX;
+
+/// [`Cut::tri_cell`] of a triangle left out: one of a reversed pair ([`DROPPED`] component).
+pub(crate) const LEFT_OUT: u32 = u32::MAX - 1;
+
+/// [`Cut::tri_cell`] of a triangle whose corners lie in different cells (clipped).
+pub(crate) const CLIPPED: u32 = u32::MAX - 2;
+
+/// Triangles one cut handles: [`Cut::finish`] numbers whole triangles and clipped pieces
+/// together in `u32`, telling them apart by the top bit.
+pub(crate) const MAX_TRIANGLES: usize = 1 << 31;
+
+/// The top bit of an entry of [`Cut::finish`]'s surface order: a whole input triangle (the
+/// rest of the entry is its index) rather than a piece in [`Cut::surf`].
+pub(crate) const WHOLE_BIT: u32 = 1 << 31;
 
 /// A cut segment on a face, in the front cell's polygon direction.
 #[derive(Clone, Copy, Debug)]
@@ -223,6 +241,12 @@ pub(crate) struct Cut<'a> {
     pub comp_of_tri: Vec<u32>,
     pub comps: usize,
     pub pool: Pool,
+    /// Per input triangle: its cell when all three corners lie in one (it lies wholly
+    /// inside: cells are convex), else [`CLIPPED`], [`DEGENERATE`] or [`LEFT_OUT`].
+    pub tri_cell: Vec<u32>,
+    /// The [`CLIPPED`] triangles, ascending.
+    clip_list: Vec<u32>,
+    /// The pieces of the clipped triangles, in triangle order.
     pub surf: Vec<SurfTri>,
     /// Corner attributes of the clipped pieces in `surf`.
     pub surf_attrs: Vec<[Attr; 3]>,
@@ -249,6 +273,8 @@ pub(crate) struct Cut<'a> {
     scratch: Option<Box<ClipScratch>>,
     /// The parallel cut's worker sinks, kept for the next call.
     spare: Vec<Sink>,
+    /// `SHARDFALL_PROFILE` is set: stage times go to stderr.
+    pub profile: bool,
 }
 
 /// What cutting triangles produces: the new vertices, the surface pieces, the cut
@@ -263,8 +289,6 @@ pub(crate) struct Sink {
     segs: Vec<(u32, Seg)>,
     crossings: Vec<(u32, Crossing)>,
     clipped: usize,
-    whole: usize,
-    degenerate: usize,
     scratch: Option<Box<ClipScratch>>,
 }
 
@@ -278,8 +302,6 @@ impl Sink {
         self.segs.clear();
         self.crossings.clear();
         self.clipped = 0;
-        self.whole = 0;
-        self.degenerate = 0;
     }
 }
 
@@ -290,6 +312,8 @@ impl Sink {
 pub(crate) struct Buffers {
     map: FxMap<Key, u32>,
     pos: Vec<DVec3>,
+    tri_cell: Vec<u32>,
+    clip_list: Vec<u32>,
     surf: Vec<SurfTri>,
     surf_attrs: Vec<[Attr; 3]>,
     segs: Vec<(u32, Seg)>,
@@ -420,9 +444,17 @@ impl<'a> Cut<'a> {
                 cell_inv_norm.push(SHRINK / (a * a + b * b + c * c).sqrt());
             }
         }
+        if topo.triangles.len() >= MAX_TRIANGLES {
+            return Err(FractureError::TooLarge {
+                triangles: topo.triangles.len(),
+                limit: MAX_TRIANGLES,
+            });
+        }
         let Buffers {
             map,
             pos,
+            tri_cell,
+            clip_list,
             mut surf,
             mut surf_attrs,
             mut segs,
@@ -431,7 +463,6 @@ impl<'a> Cut<'a> {
             spare,
         } = std::mem::take(buffers);
         surf.clear();
-        surf.reserve(topo.triangles.len() + topo.triangles.len() / 4);
         surf_attrs.clear();
         segs.clear();
         crossings.clear();
@@ -446,6 +477,8 @@ impl<'a> Cut<'a> {
             comp_of_tri,
             comps,
             pool: Pool::with_vertices(&topo.welded_positions, map, pos),
+            tri_cell,
+            clip_list,
             surf,
             surf_attrs,
             segs,
@@ -459,6 +492,7 @@ impl<'a> Cut<'a> {
             cell_off,
             scratch: Some(scratch),
             spare,
+            profile: std::env::var_os("SHARDFALL_PROFILE").is_some(),
         })
     }
 
@@ -467,6 +501,8 @@ impl<'a> Cut<'a> {
         *buffers = Buffers {
             map: std::mem::take(&mut self.pool.map),
             pos: std::mem::take(&mut self.pool.pos),
+            tri_cell: std::mem::take(&mut self.tri_cell),
+            clip_list: std::mem::take(&mut self.clip_list),
             surf: std::mem::take(&mut self.surf),
             surf_attrs: std::mem::take(&mut self.surf_attrs),
             segs: std::mem::take(&mut self.segs),
@@ -476,9 +512,21 @@ impl<'a> Cut<'a> {
         };
     }
 
-    /// Classifies every welded vertex, then copies or clips every triangle.
+    /// Classifies every welded vertex, then every triangle, then clips the triangles
+    /// that cross cells.
     pub fn run(&mut self) -> Result<(), FractureError> {
+        let t0 = std::time::Instant::now();
         self.locate_all()?;
+        let t1 = std::time::Instant::now();
+        self.classify();
+        if self.profile {
+            let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
+            eprintln!(
+                "  locate {:.3} classify {:.3}",
+                ms(t0, t1),
+                ms(t1, std::time::Instant::now())
+            );
+        }
         let mut out = Sink {
             pool: std::mem::take(&mut self.pool),
             surf: std::mem::take(&mut self.surf),
@@ -486,8 +534,6 @@ impl<'a> Cut<'a> {
             segs: std::mem::take(&mut self.segs),
             crossings: std::mem::take(&mut self.crossings),
             clipped: 0,
-            whole: 0,
-            degenerate: 0,
             scratch: self.scratch.take(),
         };
         let result = self.run_into(&mut out);
@@ -497,15 +543,82 @@ impl<'a> Cut<'a> {
         self.segs = out.segs;
         self.crossings = out.crossings;
         self.clipped += out.clipped;
-        self.whole += out.whole;
-        self.degenerate += out.degenerate;
         self.scratch = out.scratch;
         result
     }
 
-    /// Cuts every triangle into `out`: in one run, or with
+    /// Fills [`Cut::tri_cell`] and [`Cut::clip_list`] and counts the whole and degenerate
+    /// triangles: in one pass, or with
+    /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in chunks on
+    /// rayon's threads (lists concatenated in order).
+    fn classify(&mut self) {
+        let mut tri_cell = std::mem::take(&mut self.tri_cell);
+        let mut clip_list = std::mem::take(&mut self.clip_list);
+        tri_cell.clear();
+        tri_cell.resize(self.topo.triangles.len(), 0);
+        clip_list.clear();
+        let this = &*self;
+        #[cfg(feature = "parallel")]
+        if self.options.parallel
+            && tri_cell.len() >= 2 * CLASSIFY_CHUNK
+            && rayon::current_num_threads() > 1
+        {
+            use rayon::prelude::*;
+            let parts: Vec<(Vec<u32>, usize, usize)> = tri_cell
+                .par_chunks_mut(CLASSIFY_CHUNK)
+                .enumerate()
+                .map(|(k, cells)| {
+                    let mut list = Vec::new();
+                    let counts = this.classify_run(k * CLASSIFY_CHUNK, cells, &mut list);
+                    (list, counts.0, counts.1)
+                })
+                .collect();
+            for (list, whole, degenerate) in parts {
+                clip_list.extend_from_slice(&list);
+                self.whole += whole;
+                self.degenerate += degenerate;
+            }
+            self.tri_cell = tri_cell;
+            self.clip_list = clip_list;
+            return;
+        }
+        let (whole, degenerate) = this.classify_run(0, &mut tri_cell, &mut clip_list);
+        self.whole += whole;
+        self.degenerate += degenerate;
+        self.tri_cell = tri_cell;
+        self.clip_list = clip_list;
+    }
+
+    /// Classifies triangles `start..start + out.len()` into `out`, pushing the clipped
+    /// ones to `list`; returns the counts of whole and degenerate triangles.
+    fn classify_run(&self, start: usize, out: &mut [u32], list: &mut Vec<u32>) -> (usize, usize) {
+        let (mut whole, mut degenerate) = (0, 0);
+        let tris = &self.topo.triangles[start..start + out.len()];
+        for (i, (slot, &w)) in out.iter_mut().zip(tris).enumerate() {
+            let t = start + i;
+            *slot = if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+                degenerate += 1;
+                DEGENERATE
+            } else if self.comp_of_tri[t] == DROPPED {
+                LEFT_OUT
+            } else {
+                let cells = w.map(|v| self.vertex_cell[v as usize]);
+                if cells[0] == cells[1] && cells[1] == cells[2] {
+                    // Convex cells: a triangle with all corners in one cell lies inside it.
+                    whole += 1;
+                    cells[0]
+                } else {
+                    list.push(t as u32);
+                    CLIPPED
+                }
+            };
+        }
+        (whole, degenerate)
+    }
+
+    /// Clips every listed triangle into `out`: in one run, or with
     /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in contiguous
-    /// runs on rayon's threads, merged in order.
+    /// runs of the list on rayon's threads, merged in order.
     fn run_into(&mut self, out: &mut Sink) -> Result<(), FractureError> {
         #[cfg(feature = "parallel")]
         if self.options.parallel {
@@ -514,39 +627,22 @@ impl<'a> Cut<'a> {
                 return self.run_parallel(out, &runs);
             }
         }
-        self.triangles(out, 0..self.topo.triangles.len())
+        self.triangles(out, 0..self.clip_list.len())
     }
 
-    /// Contiguous runs of triangles of about equal work (a clipped triangle counts as
-    /// many whole ones), a few per thread; a single run when the cut is too small to share.
+    /// Contiguous runs of the clip list of equal length (clipped triangles cost about
+    /// the same), a few per thread; a single run when there are too few to share.
     #[cfg(feature = "parallel")]
     fn parallel_runs(&self) -> Vec<std::ops::Range<usize>> {
-        /// Work of a clipped triangle, in whole triangles (as measured on spheres).
-        const CLIP_COST: u64 = 24;
-        /// Least work worth a second thread (a few hundred microseconds).
-        const MIN_WORK: u64 = 4000;
+        /// Fewest clipped triangles worth a second thread (a few hundred microseconds).
+        const MIN_CLIPPED: usize = 160;
         let threads = rayon::current_num_threads();
-        let tris = &self.topo.triangles;
-        if threads < 2 || tris.len() < 2 {
-            return std::iter::once(0..tris.len()).collect();
+        let n = self.clip_list.len();
+        if threads < 2 || n < MIN_CLIPPED {
+            return std::iter::once(0..n).collect();
         }
-        let cell = &self.vertex_cell;
-        let cost: Vec<u64> = tris
-            .iter()
-            .map(|w| {
-                let c = w.map(|v| cell[v as usize]);
-                if c[0] == c[1] && c[1] == c[2] {
-                    1
-                } else {
-                    CLIP_COST
-                }
-            })
-            .collect();
-        let total: u64 = cost.iter().sum();
-        if total < MIN_WORK {
-            return std::iter::once(0..tris.len()).collect();
-        }
-        balanced_runs(&cost, threads * RUNS_PER_THREAD)
+        let k = threads * RUNS_PER_THREAD;
+        (0..k).map(|i| i * n / k..(i + 1) * n / k).collect()
     }
 
     /// The parallel cut: the first run into `out`, the others into worker sinks, merged
@@ -577,9 +673,10 @@ impl<'a> Cut<'a> {
         let (out, rest) = sinks
             .split_first_mut()
             .ok_or_else(|| FractureError::Internal("a parallel cut without runs".into()))?;
+        // Every run's error (the first in run order) before anything is merged.
+        results.into_iter().collect::<Result<Vec<()>, _>>()?;
         let mut remap = Vec::new();
-        for (result, w) in results.into_iter().zip(rest.iter_mut()) {
-            result?;
+        for w in rest.iter_mut() {
             merge(out, w, base, &mut remap);
         }
         drop(sinks);
@@ -587,36 +684,13 @@ impl<'a> Cut<'a> {
         Ok(())
     }
 
-    /// Copies or clips triangles `run` into `out`.
+    /// Clips the triangles of `run` (a range of the clip list) into `out`.
     fn triangles(&self, out: &mut Sink, run: std::ops::Range<usize>) -> Result<(), FractureError> {
-        // Most triangles lie in one cell: they are decided and copied here, in one pass;
-        // only the others go through the clipper.
         let topo = self.topo;
-        for (t, &w) in topo.triangles[run.clone()].iter().enumerate() {
-            let t = t + run.start;
-            if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
-                out.degenerate += 1;
-                continue;
-            }
-            let comp = self.comp_of_tri[t];
-            if comp == DROPPED {
-                continue;
-            }
+        for &t in &self.clip_list[run] {
+            let w = topo.triangles[t as usize];
             let cells = w.map(|v| self.vertex_cell[v as usize]);
-            if cells[0] == cells[1] && cells[1] == cells[2] {
-                // Convex cells: a triangle with all corners in one cell lies inside it.
-                // Welded vertices are their own pool vertices.
-                out.surf.push(SurfTri {
-                    cell: cells[0],
-                    comp,
-                    source: t as u32,
-                    v: w,
-                    attr: WHOLE,
-                });
-                out.whole += 1;
-                continue;
-            }
-            self.clip_triangle(out, t as u32, w, comp, cells)?;
+            self.clip_triangle(out, t, w, self.comp_of_tri[t as usize], cells)?;
         }
         Ok(())
     }
@@ -1412,11 +1486,7 @@ fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
     let attr_base = out.surf_attrs.len() as u32;
     out.surf.extend(w.surf.iter().map(|t| SurfTri {
         v: t.v.map(map),
-        attr: if t.attr == WHOLE {
-            WHOLE
-        } else {
-            t.attr + attr_base
-        },
+        attr: t.attr + attr_base,
         ..*t
     }));
     out.surf_attrs.extend_from_slice(&w.surf_attrs);
@@ -1440,8 +1510,6 @@ fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
         )
     }));
     out.clipped += w.clipped;
-    out.whole += w.whole;
-    out.degenerate += w.degenerate;
 }
 
 fn on_plane(v: PV, r: u32) -> bool {

@@ -131,6 +131,14 @@ pub enum FractureError {
     /// making three planes of one cell share a line). Pick another pattern or seed.
     #[error("degenerate pattern: {0}")]
     DegeneratePattern(String),
+    /// More triangles (or clipped pieces) than one fracture numbers.
+    #[error("{triangles} triangles, more than the {limit} one fracture handles; fracture the mesh in parts")]
+    TooLarge {
+        /// Triangles (or clipped pieces) found.
+        triangles: usize,
+        /// The supported limit.
+        limit: usize,
+    },
     /// A broken internal invariant: a bug, please report it with the input.
     #[error("internal error (a bug): {0}")]
     Internal(String),
@@ -373,8 +381,9 @@ impl Fracturer {
         let t3 = std::time::Instant::now();
         cut.run()?;
         let t4 = std::time::Instant::now();
+        let profile = cut.profile;
         let (set, stats) = cut.finish(&mut self.assembly, &mut self.buffers)?;
-        if std::env::var_os("SHARDFALL_PROFILE").is_some() {
+        if profile {
             let ms = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e3;
             let t5 = std::time::Instant::now();
             eprintln!(
