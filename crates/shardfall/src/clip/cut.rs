@@ -164,6 +164,24 @@ pub(crate) struct SurfTri {
     pub attr: u32,
 }
 
+/// Lower bounds on the distances (grid units) from a located point to the planes of its
+/// cell: `near` to every plane, `far` to every plane but the cell's `plane`-th (the
+/// nearest). Zero when a plane is too close to tell in `f64`.
+#[derive(Clone, Copy, Debug)]
+struct Room {
+    near: f64,
+    far: f64,
+    plane: usize,
+}
+
+impl Room {
+    const NONE: Room = Room {
+        near: 0.0,
+        far: 0.0,
+        plane: 0,
+    };
+}
+
 /// Relative margins of the distance bounds in [`Cut::locate`]: distances are multiplied by
 /// `GROW` and rooms by `SHRINK`, far more than the few ulps their `f64` evaluation errs by.
 const GROW: f64 = 1.0 + 1e-9;
@@ -172,10 +190,6 @@ const SHRINK: f64 = 1.0 - 1e-9;
 /// Runs of work per thread in the parallel cut's shared stages.
 #[cfg(feature = "parallel")]
 pub(crate) const RUNS_PER_THREAD: usize = 4;
-
-/// Triangles per chunk of the parallel classification.
-#[cfg(feature = "parallel")]
-const CLASSIFY_CHUNK: usize = 4096;
 
 /// Component of an input triangle left out of the cut (one of a reversed pair).
 pub(crate) const DROPPED: u32 = u32::MAX;
@@ -238,7 +252,10 @@ pub(crate) struct Cut<'a> {
     pub options: &'a FractureOptions,
     pub grid: Vec<Coord>,
     pub vertex_cell: Vec<u32>,
-    pub comp_of_tri: Vec<u32>,
+    pub comp_of_tri: &'a [u32],
+    /// The order in which [`Cut::locate_all`] visits the welded vertices (neighbours in
+    /// space mostly next to each other), or empty for id order.
+    order: &'a [u32],
     pub comps: usize,
     pub pool: Pool,
     /// Per input triangle: its cell when all three corners lie in one (it lies wholly
@@ -415,7 +432,8 @@ impl<'a> Cut<'a> {
         cx: &'a Complex,
         mesh: &'a Mesh,
         topo: &'a Topology,
-        (comps, comp_of_tri): (usize, Vec<u32>),
+        (comps, comp_of_tri): (usize, &'a [u32]),
+        order: &'a [u32],
         grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
@@ -475,6 +493,7 @@ impl<'a> Cut<'a> {
             grid,
             vertex_cell: Vec::new(),
             comp_of_tri,
+            order,
             comps,
             pool: Pool::with_vertices(&topo.welded_positions, map, pos),
             tri_cell,
@@ -548,41 +567,15 @@ impl<'a> Cut<'a> {
     }
 
     /// Fills [`Cut::tri_cell`] and [`Cut::clip_list`] and counts the whole and degenerate
-    /// triangles: in one pass, or with
-    /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in chunks on
-    /// rayon's threads (lists concatenated in order).
+    /// triangles, in one pass (a few nanoseconds a triangle: sharing it out costs more
+    /// than it saves at the sizes measured).
     fn classify(&mut self) {
         let mut tri_cell = std::mem::take(&mut self.tri_cell);
         let mut clip_list = std::mem::take(&mut self.clip_list);
         tri_cell.clear();
         tri_cell.resize(self.topo.triangles.len(), 0);
         clip_list.clear();
-        let this = &*self;
-        #[cfg(feature = "parallel")]
-        if self.options.parallel
-            && tri_cell.len() >= 2 * CLASSIFY_CHUNK
-            && rayon::current_num_threads() > 1
-        {
-            use rayon::prelude::*;
-            let parts: Vec<(Vec<u32>, usize, usize)> = tri_cell
-                .par_chunks_mut(CLASSIFY_CHUNK)
-                .enumerate()
-                .map(|(k, cells)| {
-                    let mut list = Vec::new();
-                    let counts = this.classify_run(k * CLASSIFY_CHUNK, cells, &mut list);
-                    (list, counts.0, counts.1)
-                })
-                .collect();
-            for (list, whole, degenerate) in parts {
-                clip_list.extend_from_slice(&list);
-                self.whole += whole;
-                self.degenerate += degenerate;
-            }
-            self.tri_cell = tri_cell;
-            self.clip_list = clip_list;
-            return;
-        }
-        let (whole, degenerate) = this.classify_run(0, &mut tri_cell, &mut clip_list);
+        let (whole, degenerate) = self.classify_run(0, &mut tri_cell, &mut clip_list);
         self.whole += whole;
         self.degenerate += degenerate;
         self.tri_cell = tri_cell;
@@ -695,122 +688,94 @@ impl<'a> Cut<'a> {
         Ok(())
     }
 
+    /// The cell of every welded vertex into [`Cut::vertex_cell`], visiting them in
+    /// [`Cut::order`]: in one run, or with
+    /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in contiguous
+    /// runs on rayon's threads (a point's cell is unique, so the runs agree with one).
     fn locate_all(&mut self) -> Result<(), FractureError> {
-        #[cfg(feature = "parallel")]
-        if self.options.parallel && self.grid.len() >= 4096 && rayon::current_num_threads() > 1 {
-            return self.locate_parallel();
-        }
-        // Walk in triangle order, each corner starting from a located neighbour's cell, so
-        // walks are a step or two long. Each located vertex also keeps `room`, a lower
-        // bound on its distance (grid units) to every plane of its cell: a corner closer
-        // than that to the neighbour is in the same cell without any plane test (its
-        // room is what is left). A full walk measures the room again.
-        let mut cells = vec![u32::MAX; self.grid.len()];
-        let mut room = vec![0.0f64; self.grid.len()];
-        let mut current = 0u32;
-        let mut anchor = u32::MAX;
-        for tri in &self.topo.triangles {
-            if let Some(&v) = tri.iter().find(|&&v| cells[v as usize] != u32::MAX) {
-                current = cells[v as usize];
-                anchor = v;
-            }
-            for &v in tri {
-                if cells[v as usize] != u32::MAX {
-                    continue;
-                }
-                let x = &self.grid[v as usize];
-                // The anchor, then the triangle's other located corners (each in its own
-                // cell).
-                let mut placed = false;
-                for u in std::iter::once(anchor).chain(tri.iter().copied()) {
-                    if u == u32::MAX || u == v || cells[u as usize] == u32::MAX {
-                        continue;
-                    }
-                    if u == anchor && cells[u as usize] != current {
-                        continue;
-                    }
-                    let y = &self.grid[u as usize];
-                    let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
-                    let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
-                    let left = room[u as usize] - dist;
-                    if left > 0.0 {
-                        current = cells[u as usize];
-                        cells[v as usize] = current;
-                        room[v as usize] = left * SHRINK;
-                        anchor = v;
-                        placed = true;
-                        break;
-                    }
-                }
-                if placed {
-                    continue;
-                }
-                let (c, r) = self.locate(x, current)?;
-                current = c;
-                cells[v as usize] = c;
-                room[v as usize] = r;
-                anchor = v;
-            }
-        }
-        for (v, c) in cells.iter_mut().enumerate() {
-            if *c == u32::MAX {
-                current = self.locate(&self.grid[v], current)?.0;
-                *c = current;
-            }
-        }
-        self.vertex_cell = cells;
-        Ok(())
-    }
-
-    /// [`Cut::locate_all`] on rayon's threads: the welded vertices in contiguous runs (ids
-    /// follow first appearance in triangle order, so neighbours in a run are mostly
-    /// neighbours on the surface), each vertex walking from the previous one's cell, or
-    /// taking it without a plane test when it is within that vertex's room. A point's
-    /// cell is unique, so the cells are the sequential walk's.
-    #[cfg(feature = "parallel")]
-    fn locate_parallel(&mut self) -> Result<(), FractureError> {
-        use rayon::prelude::*;
         let n = self.grid.len();
-        let runs = rayon::current_num_threads() * 4;
-        let chunk = n.div_ceil(runs).max(1);
-        let mut cells = vec![u32::MAX; n];
+        let spatial = self.order.len() == n;
+        // Cells in visiting order, scattered to the vertices after.
+        let mut located = std::mem::take(&mut self.vertex_cell);
+        located.clear();
+        located.resize(n, 0);
         let this = &*self;
-        cells.par_chunks_mut(chunk).enumerate().try_for_each(
-            |(k, out)| -> Result<(), FractureError> {
-                let base = k * chunk;
-                let (mut current, mut prev_room, mut prev) = (0u32, 0.0f64, usize::MAX);
-                for (i, slot) in out.iter_mut().enumerate() {
-                    let v = base + i;
-                    let x = &this.grid[v];
-                    if prev != usize::MAX {
-                        let y = &this.grid[prev];
-                        let d = [0, 1, 2].map(|i| x[i] as f64 - y[i] as f64);
-                        let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
-                        let left = prev_room - dist;
-                        if left > 0.0 {
-                            *slot = current;
-                            prev_room = left * SHRINK;
-                            prev = v;
-                            continue;
-                        }
-                    }
-                    let (c, r) = this.locate(x, current)?;
-                    current = c;
-                    *slot = c;
-                    prev_room = r;
-                    prev = v;
-                }
-                Ok(())
-            },
-        )?;
-        self.vertex_cell = cells;
+        // The cells of visits `start..start + out.len()` into `out`.
+        let run = |start: usize, out: &mut [u32]| {
+            let end = start + out.len();
+            if spatial {
+                this.locate_run(this.order[start..end].iter().copied(), out)
+            } else {
+                this.locate_run(start as u32..end as u32, out)
+            }
+        };
+        #[cfg(feature = "parallel")]
+        let result = if self.options.parallel && n >= 4096 && rayon::current_num_threads() > 1 {
+            use rayon::prelude::*;
+            let chunk = n
+                .div_ceil(rayon::current_num_threads() * RUNS_PER_THREAD)
+                .max(1);
+            located
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .try_for_each(|(k, out)| run(k * chunk, out))
+        } else {
+            run(0, &mut located)
+        };
+        #[cfg(not(feature = "parallel"))]
+        let result = run(0, &mut located);
+        result?;
+        self.vertex_cell = if spatial {
+            let mut cells = vec![0u32; n];
+            for (&v, &c) in self.order.iter().zip(&located) {
+                cells[v as usize] = c;
+            }
+            cells
+        } else {
+            located
+        };
         Ok(())
     }
 
-    /// The cell containing grid point `x` (perturbed), walking from `start`, and a lower
-    /// bound on the distance from `x` to the cell's planes (0 when one is too close to
-    /// tell in `f64`).
-    fn locate(&self, x: &Coord, start: u32) -> Result<(u32, f64), FractureError> {
+    /// The cells of welded vertices `ids` into `out` (as many). Consecutive vertices are
+    /// mostly neighbours in space: each full walk (from the previous vertex's cell) also
+    /// gives the [`Room`] around
+    /// that vertex, the anchor. A vertex closer to the anchor than every plane of its cell
+    /// is in that cell without a plane test; one closer than every plane but the nearest
+    /// needs that plane's test alone.
+    fn locate_run(
+        &self,
+        ids: impl Iterator<Item = u32>,
+        out: &mut [u32],
+    ) -> Result<(), FractureError> {
+        let (mut anchor, mut cell, mut room) = ([0f64; 3], 0u32, Room::NONE);
+        for (slot, v) in out.iter_mut().zip(ids) {
+            let x = &self.grid[v as usize];
+            let xf = x.map(|c| c as f64);
+            let d = [0, 1, 2].map(|i| xf[i] - anchor[i]);
+            let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
+            if dist < room.near {
+                *slot = cell;
+                continue;
+            }
+            if dist < room.far {
+                let [a, b, c, d, err, _] =
+                    self.cell_f64[self.cell_off[cell as usize] as usize + room.plane];
+                if a * xf[0] + b * xf[1] + c * xf[2] + d < -err {
+                    *slot = cell;
+                    continue;
+                }
+            }
+            let (c, r) = self.locate(x, cell)?;
+            (anchor, cell, room) = (xf, c, r);
+            *slot = c;
+        }
+        Ok(())
+    }
+
+    /// The cell containing grid point `x` (perturbed), walking from `start`, and the
+    /// [`Room`] around `x` in it.
+    fn locate(&self, x: &Coord, start: u32) -> Result<(u32, Room), FractureError> {
         let cx = self.cx;
         let mut c = start;
         let limit = 4 * cx.cells.len() + 16;
@@ -820,7 +785,8 @@ impl<'a> Cut<'a> {
             let base = self.cell_off[c as usize] as usize;
             let planes = &self.cell_f64[base..base + cell_planes.len()];
             let inv_norm = &self.cell_inv_norm[base..base + cell_planes.len()];
-            let mut room = f64::INFINITY;
+            // The two least distance bounds, and the plane of the least.
+            let (mut near, mut far, mut nearest) = (f64::INFINITY, f64::INFINITY, 0usize);
             let mut next = 0;
             loop {
                 // Planes with `x` clearly inside (most), in a tight loop.
@@ -831,9 +797,10 @@ impl<'a> Cut<'a> {
                     if v < -err {
                         // The exact value is below `v + err` < 0: at least this far away.
                         let r = (-v - err) * inv;
-                        if r < room {
-                            room = r;
-                        }
+                        // Without branches (the order of distances is data).
+                        far = far.min(near.max(r));
+                        nearest = if r < near { next } else { nearest };
+                        near = near.min(r);
                         next += 1;
                     } else {
                         break;
@@ -851,12 +818,13 @@ impl<'a> Cut<'a> {
                 } else if v < -err {
                     // The exact value is below `v + err` < 0: at least this far away.
                     let r = (-v - err) * self.cell_inv_norm[base + k];
-                    if r < room {
-                        room = r;
-                    }
+                    far = far.min(near.max(r));
+                    nearest = if r < near { k } else { nearest };
+                    near = near.min(r);
                     -1
                 } else {
-                    room = 0.0;
+                    // Too close to tell in `f64`: no room at all.
+                    (near, far) = (0.0, 0.0);
                     let pl = &cx.planes[cp.plane as usize];
                     let s = sign_vertex(pl.eval(x), pl);
                     if cp.flip {
@@ -880,7 +848,14 @@ impl<'a> Cut<'a> {
                     continue 'walk;
                 }
             }
-            return Ok((c, room * SHRINK));
+            return Ok((
+                c,
+                Room {
+                    near: near * SHRINK,
+                    far: far * SHRINK,
+                    plane: nearest,
+                },
+            ));
         }
         // A pattern whose walk does not converge: search every cell.
         for (i, cell) in cx.cells.iter().enumerate() {
@@ -890,7 +865,7 @@ impl<'a> Cut<'a> {
                 (if cp.flip { -s } else { s }) < 0
             });
             if inside {
-                return Ok((i as u32, 0.0));
+                return Ok((i as u32, Room::NONE));
             }
         }
         Err(FractureError::Internal(

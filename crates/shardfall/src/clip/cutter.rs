@@ -286,6 +286,7 @@ impl Fracturer {
             mesh,
             &topo,
             &closed,
+            &[],
             grid,
             placement,
             options,
@@ -345,6 +346,7 @@ impl Fracturer {
             &prepared.mesh,
             &prepared.topo,
             closed,
+            &prepared.order,
             grid,
             placement,
             options,
@@ -361,17 +363,19 @@ impl Fracturer {
         mesh: &Mesh,
         topo: &Topology,
         closed: &Closed,
+        order: &[u32],
         grid: Vec<Coord>,
         placement: &Placement,
         options: &FractureOptions,
         [t0, t1, t2]: [std::time::Instant; 3],
     ) -> Result<FragmentSet, FractureError> {
-        let components = (closed.count, closed.comp_of_tri.clone());
+        let components = (closed.count, &closed.comp_of_tri[..]);
         let mut cut = Cut::new(
             complex,
             mesh,
             topo,
             components,
+            order,
             grid,
             placement,
             options,
@@ -466,6 +470,8 @@ pub struct PreparedMesh {
     /// A lower bound on the distance between any two welded vertices (see
     /// [`separation`]): a placement whose grid is finer than it cannot snap two together.
     separation: f64,
+    /// The welded vertices in Morton order (see [`spatial_order`]), for locating them.
+    order: Vec<u32>,
 }
 
 impl std::fmt::Debug for PreparedMesh {
@@ -490,11 +496,13 @@ impl PreparedMesh {
         let topo = weld_exact(mesh);
         let closed = topo.closed_analysis().map(|a| Closed::of(&topo, a));
         let separation = separation(&topo.welded_positions);
+        let order = spatial_order(&topo.welded_positions);
         Ok(PreparedMesh {
             mesh: mesh.clone(),
             topo,
             closed,
             separation,
+            order,
         })
     }
 
@@ -655,6 +663,51 @@ fn snap(q: glam::DVec3) -> Coord {
         i + i64::from(f >= 0.5) - i64::from(f <= -0.5)
     };
     [round(q.x * GRID), round(q.y * GRID), round(q.z * GRID)]
+}
+
+/// The indices of `points` (finite) in Morton order over their bounds: points next to
+/// each other in the order are mostly next to each other in space, which is what the
+/// locating walk of a cut wants (a mesh's own vertex order may jump about).
+fn spatial_order(points: &[glam::DVec3]) -> Vec<u32> {
+    let (mut lo, mut hi) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
+    for &p in points {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    /// Bits per axis of the codes.
+    const BITS: u32 = 21;
+    let top = f64::from((1u32 << BITS) - 1);
+    let size = (hi - lo).max_element();
+    let scale = if size > 0.0 && size.is_finite() {
+        top / size
+    } else {
+        0.0
+    };
+    // Every other bit of the low 21 of `x` spread three apart (the Morton code's axis).
+    let spread = |x: u64| {
+        let mut x = x & 0x1f_ffff;
+        x = (x | x << 32) & 0x1f_0000_0000_ffff;
+        x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        (x | x << 2) & 0x1249_2492_4924_9249
+    };
+    let mut keyed: Vec<(u64, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            // `as` saturates (and takes NaN to 0): any input gives some order.
+            let q = ((p - lo) * scale)
+                .to_array()
+                .map(|c| (c.clamp(0.0, top)) as u64);
+            (
+                spread(q[0]) | spread(q[1]) << 1 | spread(q[2]) << 2,
+                i as u32,
+            )
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 /// The direction of [`separation`]'s sweep (normalised there).
@@ -835,8 +888,48 @@ fn grid_slot(g: &Coord, bits: u32) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::separation;
+    use super::{separation, spatial_order};
     use glam::DVec3;
+
+    /// The Morton order is a permutation (for any input, NaN and a single point too) and
+    /// follows the codes: on a 4 × 4 × 4 lattice, each octant's points come together,
+    /// and the first eight are the corner cube at the origin.
+    #[test]
+    fn spatial_order_is_a_morton_permutation() {
+        let lattice: Vec<DVec3> = (0..64)
+            .rev()
+            .map(|i| DVec3::new(f64::from(i % 4), f64::from(i / 4 % 4), f64::from(i / 16)))
+            .collect();
+        let order = spatial_order(&lattice);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..64).collect::<Vec<u32>>());
+        for (k, octant) in order.chunks(8).enumerate() {
+            let cube = |p: DVec3| {
+                ((p.x >= 2.0) as usize)
+                    | ((p.y >= 2.0) as usize) << 1
+                    | ((p.z >= 2.0) as usize) << 2
+            };
+            for &i in octant {
+                assert_eq!(cube(lattice[i as usize]), k, "point {i} in octant {k}");
+            }
+        }
+        assert_eq!(lattice[order[0] as usize], DVec3::ZERO);
+        for pts in [
+            vec![],
+            vec![DVec3::ONE],
+            vec![
+                DVec3::NAN,
+                DVec3::ZERO,
+                DVec3::splat(f64::INFINITY),
+                DVec3::ONE,
+            ],
+        ] {
+            let mut o = spatial_order(&pts);
+            o.sort_unstable();
+            assert_eq!(o, (0..pts.len() as u32).collect::<Vec<u32>>());
+        }
+    }
 
     /// The bound never exceeds the closest pair's distance, and finds it when it is below
     /// a millionth of the diagonal.
