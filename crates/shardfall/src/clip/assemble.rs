@@ -411,9 +411,7 @@ impl Cut<'_> {
         sc: &mut Scratch,
     ) -> GroupMesh {
         let src = self.mesh;
-        let src_normals = src.normals.as_deref();
-        let src_uvs = src.uvs.as_deref();
-        let has_normals = src_normals.is_some();
+        let has_normals = src.normals.is_some();
         let n_cap = sides
             .iter()
             .map(|s| caps[s.1 as usize].tris.len())
@@ -447,31 +445,25 @@ impl Cut<'_> {
         let mut orig_ids = std::mem::take(&mut sc.orig);
         let topo = self.topo;
         for &e in surf_ids {
-            let mut tri = [0u32; 3];
-            let source = if e & WHOLE_BIT != 0 {
+            let (tri, source) = if e & WHOLE_BIT != 0 {
                 // A triangle copied whole: original corners only (welded vertices are
                 // their own pool vertices).
                 let t = (e & !WHOLE_BIT) as usize;
                 let orig = src.indices[t];
                 let v = topo.triangles[t];
-                for k in 0..3 {
-                    let o = orig[k] as usize;
-                    let [seen, idx] = orig_ids[o];
-                    tri[k] = if seen == stamp {
-                        idx
-                    } else {
-                        let normal = src_normals.map(|n| n[o].normalize_or(Vec3::Y));
-                        let uv = src_uvs.map_or(Vec2::ZERO, |u| u[o]);
-                        let id = g.vertex(sc, v[k], self.pool.pos[v[k] as usize], normal, uv);
-                        orig_ids[o] = [stamp, id];
-                        id
-                    };
-                }
-                t
+                let (src_ids, src_v) = (&orig, &v);
+                let mut corner =
+                    |k: usize| self.whole_corner(&mut g, sc, &mut orig_ids, src_ids[k], src_v[k]);
+                // Built in registers, not as an array in memory written a corner at a
+                // time (which the whole-array reads after would stall on).
+                let (a, b, c) = (corner(0), corner(1), corner(2));
+                ([a, b, c], t)
             } else {
                 let t = &self.surf[e as usize];
-                tri = self.clipped_corners(&mut g, sc, &mut orig_ids, t);
-                t.source as usize
+                (
+                    self.clipped_corners(&mut g, sc, &mut orig_ids, t),
+                    t.source as usize,
+                )
             };
             g.triangle(sc, tri, src.surfaces[source]);
         }
@@ -498,6 +490,30 @@ impl Cut<'_> {
             }
         }
         g
+    }
+
+    /// The output vertex of a whole triangle's corner: input vertex `o`, pool vertex
+    /// `pool` (see [`Cut::group_mesh`]).
+    #[inline(always)]
+    fn whole_corner(
+        &self,
+        g: &mut GroupMesh,
+        sc: &mut Scratch,
+        orig_ids: &mut [[u32; 2]],
+        o: u32,
+        pool: u32,
+    ) -> u32 {
+        let o = o as usize;
+        let [seen, idx] = orig_ids[o];
+        if seen == g.stamp {
+            return idx;
+        }
+        let src = self.mesh;
+        let normal = src.normals.as_deref().map(|n| n[o].normalize_or(Vec3::Y));
+        let uv = src.uvs.as_deref().map_or(Vec2::ZERO, |u| u[o]);
+        let id = g.vertex(sc, pool, self.pool.pos[pool as usize], normal, uv);
+        orig_ids[o] = [g.stamp, id];
+        id
     }
 
     /// The output vertices of a clipped piece's corners (see [`Cut::group_mesh`]).
@@ -721,27 +737,27 @@ impl GroupMesh {
     /// integral and the connectivity.
     #[inline(always)]
     fn triangle(&mut self, sc: &mut Scratch, tri: [u32; 3], surface: SurfaceId) {
-        self.indices.push(tri);
+        // The corners as three values throughout (no array in memory: a corner stored
+        // alone and read back with its neighbours stalls the read).
+        let [a, b, c] = tri;
+        self.indices.push([a, b, c]);
         self.surfaces.push(surface);
         let local = &sc.mass_local;
-        self.mass.add(
-            local[tri[0] as usize],
-            local[tri[1] as usize],
-            local[tri[2] as usize],
-        );
-        self.join(&mut sc.uf, tri);
+        self.mass
+            .add(local[a as usize], local[b as usize], local[c as usize]);
+        self.join(&mut sc.uf, a, b, c);
     }
 
     /// Unites the triangle's three vertices.
     #[inline(always)]
-    fn join(&mut self, uf: &mut [u32], tri: [u32; 3]) {
+    fn join(&mut self, uf: &mut [u32], a: u32, b: u32, c: u32) {
         // Usually all three already hang from one root: nothing to unite.
-        let [a, b, c] = tri.map(|x| uf[x as usize]);
-        if a == b && b == c && uf[a as usize] == a {
+        let (pa, pb, pc) = (uf[a as usize], uf[b as usize], uf[c as usize]);
+        if pa == pb && pb == pc && uf[pa as usize] == pa {
             return;
         }
-        let mut r0 = find(uf, tri[0]);
-        for &x in &tri[1..] {
+        let mut r0 = find(uf, a);
+        for x in [b, c] {
             let r = find(uf, x);
             if r != r0 {
                 let (lo, hi) = (r.min(r0), r.max(r0));
