@@ -4,10 +4,10 @@
 //!
 //! `cargo run --release --example fracture_digest -p shardfall [-- DATA_DIR]`
 //! (`DATA_DIR` defaults to `../shared/data`; meshes that are missing are skipped, and
-//! `QUICK=1` runs the small cases only). Each case also runs through
-//! [`Fracturer::fracture_prepared`] and through a fresh `Fracturer`; a line starting with
-//! `MISMATCH` means those disagree with the one-shot call (as does the parallel cut,
-//! `FractureOptions::parallel`, run on each case too).
+//! `QUICK=1` runs the small cases only). Each case also runs through a fresh `Fracturer`
+//! and with `FractureOptions::parallel`, and [`Fracturer::fracture_prepared`] runs
+//! beside the one-shot call on the prepared mesh's own copy (`PreparedMesh::mesh`, its
+//! triangles in a spatial order); a line starting with `MISMATCH` means those disagree.
 
 use glam::{DVec3, Vec2};
 use sha2::{Digest, Sha256};
@@ -246,16 +246,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         Err(e) => format!("error {e:?}"),
                     };
                     println!("{mname} {pname} {lname} o{oi}: {line}");
-                    let via_prepared = match &prepared {
+                    // The prepared path gives the one-shot bytes of its own (spatially
+                    // ordered) copy of the mesh.
+                    let (via_prepared, reordered) = match &prepared {
                         Ok(p) => {
-                            match prepared_cutter.fracture_prepared(p, pattern, placement, opt) {
+                            let reordered = match shared.fracture(p.mesh(), pattern, placement, opt)
+                            {
+                                Ok(set) => format!("{} {:?}", digest(&set), shared.last_stats()),
+                                Err(e) => format!("error {e:?}"),
+                            };
+                            let via = match prepared_cutter
+                                .fracture_prepared(p, pattern, placement, opt)
+                            {
                                 Ok(set) => {
                                     format!("{} {:?}", digest(&set), prepared_cutter.last_stats())
                                 }
                                 Err(e) => format!("error {e:?}"),
-                            }
+                            };
+                            (via, reordered)
                         }
-                        Err(e) => format!("error {e:?}"),
+                        Err(e) => (format!("error {e:?}"), format!("error {e:?}")),
                     };
                     // So must the parallel cut.
                     let parallel = opt.clone().with_parallel(true);
@@ -266,7 +276,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     if via_parallel != line {
                         println!("MISMATCH parallel {mname} {pname} {lname} o{oi}: {via_parallel}");
                     }
-                    if via_prepared != line {
+                    if via_prepared != reordered {
                         println!("MISMATCH prepared {mname} {pname} {lname} o{oi}: {via_prepared}");
                     }
                     // A fresh cutter must agree with the reused one.

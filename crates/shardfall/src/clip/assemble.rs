@@ -32,9 +32,23 @@ impl Cut<'_> {
         let ncells = self.cx.cells.len();
         let tri_cell = &self.tri_cell;
         let mut cell_start = vec![0u32; ncells + 1];
-        for &c in tri_cell {
-            if let Some(n) = cell_start.get_mut(c as usize + 1) {
-                *n += 1;
+        {
+            // Four histograms, triangle `t` counted in the `t % 4`-th (slot `ncells` takes
+            // the triangles that are not whole): neighbouring triangles mostly share a
+            // cell, and one histogram would wait on its last add each time.
+            let mut hist = vec![0u32; 4 * (ncells + 1)];
+            let slot = |c: u32| (c as usize).min(ncells);
+            let mut quads = tri_cell.chunks_exact(4);
+            for q in &mut quads {
+                for (k, &c) in q.iter().enumerate() {
+                    hist[k * (ncells + 1) + slot(c)] += 1;
+                }
+            }
+            for &c in quads.remainder() {
+                hist[slot(c)] += 1;
+            }
+            for c in 0..ncells {
+                cell_start[c + 1] = (0..4).map(|k| hist[k * (ncells + 1) + c]).sum();
             }
         }
         for t in &self.surf {
@@ -47,11 +61,23 @@ impl Cut<'_> {
         {
             let mut fill = cell_start.clone();
             let mut piece = 0usize;
+            // The fill position of cell `cur` is held in `pos` (as the counts above).
+            let (mut cur, mut pos) = (u32::MAX, 0u32);
             for (t, &c) in tri_cell.iter().enumerate() {
                 if (c as usize) < ncells {
-                    order[fill[c as usize] as usize] = t as u32 | WHOLE_BIT;
-                    fill[c as usize] += 1;
+                    if c != cur {
+                        if let Some(f) = fill.get_mut(cur as usize) {
+                            *f = pos;
+                        }
+                        (cur, pos) = (c, fill[c as usize]);
+                    }
+                    order[pos as usize] = t as u32 | WHOLE_BIT;
+                    pos += 1;
                 } else if c == CLIPPED {
+                    if let Some(f) = fill.get_mut(cur as usize) {
+                        *f = pos;
+                    }
+                    cur = u32::MAX;
                     while let Some(p) = self.surf.get(piece).filter(|p| p.source == t as u32) {
                         order[fill[p.cell as usize] as usize] = piece as u32;
                         fill[p.cell as usize] += 1;
@@ -80,16 +106,28 @@ impl Cut<'_> {
         // (cell, comp) of every group with a surface triangle, ascending, and its range.
         let mut touched: Vec<(u32, u32)> = Vec::new();
         let mut ranges: Vec<(u32, u32)> = Vec::new();
-        for (i, &e) in order.iter().enumerate() {
-            let k = key(e);
-            if touched.last() != Some(&k) {
-                touched.push(k);
-                ranges.push((i as u32, i as u32));
+        if self.comps == 1 {
+            // One component: a group per cell with a triangle.
+            for c in 0..ncells {
+                let (r0, r1) = (cell_start[c], cell_start[c + 1]);
+                if r1 > r0 {
+                    touched.push((c as u32, key(order[r0 as usize]).1));
+                    ranges.push((r0, r1));
+                }
             }
-            if let Some(r) = ranges.last_mut() {
-                r.1 += 1;
+        } else {
+            for (i, &e) in order.iter().enumerate() {
+                let k = key(e);
+                if touched.last() != Some(&k) {
+                    touched.push(k);
+                    ranges.push((i as u32, i as u32));
+                }
+                if let Some(r) = ranges.last_mut() {
+                    r.1 += 1;
+                }
             }
         }
+        let tc0 = std::time::Instant::now();
         let caps = self.build_caps(&touched, &mut scratch.caps)?;
         let tc1 = std::time::Instant::now();
         let Caps {
@@ -142,6 +180,7 @@ impl Cut<'_> {
             group_sides.push(first_side..next_side);
         }
         let built = self.build_groups(&groups, &group_sides, &sides, &order, &caps, scratch);
+        let tc2 = std::time::Instant::now();
         for (g, out) in built.into_iter().enumerate() {
             let cell = groups[g].0 .0;
             let group_sides = &sides[group_sides[g].clone()];
@@ -191,9 +230,11 @@ impl Cut<'_> {
         }
         if self.profile {
             eprintln!(
-                "  caps {:.2} pieces {:.2}",
-                (tc1 - tc).as_secs_f64() * 1e3,
-                tc1.elapsed().as_secs_f64() * 1e3
+                "  sort {:.3} caps {:.3} groups {:.3} fragments {:.3}",
+                (tc0 - tc).as_secs_f64() * 1e3,
+                (tc1 - tc0).as_secs_f64() * 1e3,
+                (tc2 - tc1).as_secs_f64() * 1e3,
+                tc2.elapsed().as_secs_f64() * 1e3
             );
         }
         // Bond areas, summed per pair in cap-triangle order.

@@ -253,9 +253,6 @@ pub(crate) struct Cut<'a> {
     pub grid: Vec<Coord>,
     pub vertex_cell: Vec<u32>,
     pub comp_of_tri: &'a [u32],
-    /// The order in which [`Cut::locate_all`] visits the welded vertices (neighbours in
-    /// space mostly next to each other), or empty for id order.
-    order: &'a [u32],
     pub comps: usize,
     pub pool: Pool,
     /// Per input triangle: its cell when all three corners lie in one (it lies wholly
@@ -433,7 +430,6 @@ impl<'a> Cut<'a> {
         mesh: &'a Mesh,
         topo: &'a Topology,
         (comps, comp_of_tri): (usize, &'a [u32]),
-        order: &'a [u32],
         grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
@@ -493,7 +489,6 @@ impl<'a> Cut<'a> {
             grid,
             vertex_cell: Vec::new(),
             comp_of_tri,
-            order,
             comps,
             pool: Pool::with_vertices(&topo.welded_positions, map, pos),
             tri_cell,
@@ -688,26 +683,17 @@ impl<'a> Cut<'a> {
         Ok(())
     }
 
-    /// The cell of every welded vertex into [`Cut::vertex_cell`], visiting them in
-    /// [`Cut::order`]: in one run, or with
+    /// The cell of every welded vertex into [`Cut::vertex_cell`]: in one run, or with
     /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in contiguous
     /// runs on rayon's threads (a point's cell is unique, so the runs agree with one).
     fn locate_all(&mut self) -> Result<(), FractureError> {
         let n = self.grid.len();
-        let spatial = self.order.len() == n;
-        // Cells in visiting order, scattered to the vertices after.
-        let mut located = std::mem::take(&mut self.vertex_cell);
-        located.clear();
-        located.resize(n, 0);
+        let mut cells = std::mem::take(&mut self.vertex_cell);
+        cells.clear();
+        cells.resize(n, 0);
         let this = &*self;
-        // The cells of visits `start..start + out.len()` into `out`.
         let run = |start: usize, out: &mut [u32]| {
-            let end = start + out.len();
-            if spatial {
-                this.locate_run(this.order[start..end].iter().copied(), out)
-            } else {
-                this.locate_run(start as u32..end as u32, out)
-            }
+            this.locate_run(start as u32..(start + out.len()) as u32, out)
         };
         #[cfg(feature = "parallel")]
         let result = if self.options.parallel && n >= 4096 && rayon::current_num_threads() > 1 {
@@ -715,31 +701,23 @@ impl<'a> Cut<'a> {
             let chunk = n
                 .div_ceil(rayon::current_num_threads() * RUNS_PER_THREAD)
                 .max(1);
-            located
+            cells
                 .par_chunks_mut(chunk)
                 .enumerate()
                 .try_for_each(|(k, out)| run(k * chunk, out))
         } else {
-            run(0, &mut located)
+            run(0, &mut cells)
         };
         #[cfg(not(feature = "parallel"))]
-        let result = run(0, &mut located);
-        result?;
-        self.vertex_cell = if spatial {
-            let mut cells = vec![0u32; n];
-            for (&v, &c) in self.order.iter().zip(&located) {
-                cells[v as usize] = c;
-            }
-            cells
-        } else {
-            located
-        };
-        Ok(())
+        let result = run(0, &mut cells);
+        self.vertex_cell = cells;
+        result
     }
 
-    /// The cells of welded vertices `ids` into `out` (as many). Consecutive vertices are
-    /// mostly neighbours in space: each full walk (from the previous vertex's cell) also
-    /// gives the [`Room`] around
+    /// The cells of welded vertices `ids` into `out` (as many). Ids follow the mesh's
+    /// vertex order (a prepared mesh's is by first use in its Morton-ordered triangles),
+    /// so consecutive vertices are mostly neighbours in space: each full walk (from the previous
+    /// vertex's cell) also gives the [`Room`] around
     /// that vertex, the anchor. A vertex closer to the anchor than every plane of its cell
     /// is in that cell without a plane test; one closer than every plane but the nearest
     /// needs that plane's test alone.

@@ -286,7 +286,6 @@ impl Fracturer {
             mesh,
             &topo,
             &closed,
-            &[],
             grid,
             placement,
             options,
@@ -294,8 +293,9 @@ impl Fracturer {
         )
     }
 
-    /// [`Fracturer::fracture`] of a prepared mesh: the same fragments, bonds and stats,
-    /// bit for bit, without validating the mesh or analysing its closedness again.
+    /// [`Fracturer::fracture`] of a prepared mesh's copy ([`PreparedMesh::mesh`]): the
+    /// same fragments, bonds and stats, bit for bit, without validating the mesh or
+    /// analysing its closedness again.
     ///
     /// What remains per call is what depends on the placement: the snapping to the exact
     /// grid (and a check that it welds no vertices that differ in position), the cut, the
@@ -346,7 +346,6 @@ impl Fracturer {
             &prepared.mesh,
             &prepared.topo,
             closed,
-            &prepared.order,
             grid,
             placement,
             options,
@@ -363,7 +362,6 @@ impl Fracturer {
         mesh: &Mesh,
         topo: &Topology,
         closed: &Closed,
-        order: &[u32],
         grid: Vec<Coord>,
         placement: &Placement,
         options: &FractureOptions,
@@ -375,7 +373,6 @@ impl Fracturer {
             mesh,
             topo,
             components,
-            order,
             grid,
             placement,
             options,
@@ -453,12 +450,18 @@ impl Closed {
 }
 
 /// A mesh made ready to be fractured many times (an object loaded once and blasted
-/// again and again): validated, its vertices welded by exact position, its closedness
-/// and components analysed. Holds its own copy of the mesh.
+/// again and again): validated, laid out for the cut, its vertices welded by exact
+/// position, its closedness and components analysed.
+///
+/// Holds its own copy of the mesh ([`PreparedMesh::mesh`]), the same surface with its
+/// triangles in a spatial (Morton) order and its vertices numbered by first use: the
+/// cut's passes over a cell's triangles then walk memory in order, which is worth a
+/// fifth of the time on a mesh whose own order jumps about.
 ///
 /// [`Fracturer::fracture_prepared`] then does only the work that depends on the
 /// placement and the pattern, and gives exactly the output of [`Fracturer::fracture`]
-/// on the same mesh.
+/// on that copy (the fragments of the mesh as given, with their triangles and vertices
+/// in another order).
 #[derive(Clone)]
 pub struct PreparedMesh {
     mesh: Mesh,
@@ -470,8 +473,6 @@ pub struct PreparedMesh {
     /// A lower bound on the distance between any two welded vertices (see
     /// [`separation`]): a placement whose grid is finer than it cannot snap two together.
     separation: f64,
-    /// The welded vertices in Morton order (see [`spatial_order`]), for locating them.
-    order: Vec<u32>,
 }
 
 impl std::fmt::Debug for PreparedMesh {
@@ -493,20 +494,22 @@ impl PreparedMesh {
     /// decided on the placement's grid).
     pub fn new(mesh: &Mesh) -> Result<PreparedMesh, FractureError> {
         mesh.validate()?;
-        let topo = weld_exact(mesh);
+        let mesh = spatially_ordered(mesh);
+        let topo = weld_exact(&mesh);
         let closed = topo.closed_analysis().map(|a| Closed::of(&topo, a));
         let separation = separation(&topo.welded_positions);
-        let order = spatial_order(&topo.welded_positions);
         Ok(PreparedMesh {
-            mesh: mesh.clone(),
+            mesh,
             topo,
             closed,
             separation,
-            order,
         })
     }
 
-    /// The mesh as given.
+    /// The prepared copy of the mesh: the mesh as given, its triangles in Morton order of
+    /// their centroids and its vertices numbered by first use among them (vertices no
+    /// triangle uses last, in their order). Every triangle keeps its corners' order,
+    /// attributes and surface.
     #[must_use]
     pub fn mesh(&self) -> &Mesh {
         &self.mesh
@@ -665,9 +668,67 @@ fn snap(q: glam::DVec3) -> Coord {
     [round(q.x * GRID), round(q.y * GRID), round(q.z * GRID)]
 }
 
+/// `mesh` (valid) with its triangles in Morton order of their centroids and its vertices
+/// numbered by first use among them (a vertex no triangle uses after those, in its
+/// order): the same surface, laid out so that triangles near each other in space are
+/// mostly near each other in memory. Each of the cut's passes over a cell's triangles
+/// then walks its vertices' data in order; a mesh's own order may jump about (the
+/// Stanford bunny's triangles change cell at three in four).
+fn spatially_ordered(mesh: &Mesh) -> Mesh {
+    let centroids: Vec<glam::DVec3> = mesh
+        .indices
+        .iter()
+        .map(|t| {
+            t.iter()
+                .map(|&v| mesh.positions[v as usize])
+                .sum::<glam::DVec3>()
+                / 3.0
+        })
+        .collect();
+    let triangles = spatial_order(&centroids);
+    let n = mesh.positions.len();
+    let mut new_id = vec![u32::MAX; n];
+    let mut old_of_new: Vec<u32> = Vec::with_capacity(n);
+    let indices: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|&t| {
+            mesh.indices[t as usize].map(|v| {
+                let slot = &mut new_id[v as usize];
+                if *slot == u32::MAX {
+                    *slot = old_of_new.len() as u32;
+                    old_of_new.push(v);
+                }
+                *slot
+            })
+        })
+        .collect();
+    for (v, id) in new_id.iter().enumerate() {
+        if *id == u32::MAX {
+            old_of_new.push(v as u32);
+        }
+    }
+    let take = |i: &u32| *i as usize;
+    Mesh {
+        positions: old_of_new.iter().map(|i| mesh.positions[take(i)]).collect(),
+        normals: mesh
+            .normals
+            .as_ref()
+            .map(|n| old_of_new.iter().map(|i| n[take(i)]).collect()),
+        uvs: mesh
+            .uvs
+            .as_ref()
+            .map(|u| old_of_new.iter().map(|i| u[take(i)]).collect()),
+        indices,
+        surfaces: triangles
+            .iter()
+            .map(|&t| mesh.surfaces[t as usize])
+            .collect(),
+        materials: mesh.materials.clone(),
+    }
+}
+
 /// The indices of `points` (finite) in Morton order over their bounds: points next to
-/// each other in the order are mostly next to each other in space, which is what the
-/// locating walk of a cut wants (a mesh's own vertex order may jump about).
+/// each other in the order are mostly next to each other in space.
 fn spatial_order(points: &[glam::DVec3]) -> Vec<u32> {
     let (mut lo, mut hi) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
     for &p in points {

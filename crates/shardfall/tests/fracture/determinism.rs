@@ -101,7 +101,50 @@ fn pinned_digest_of_a_cube() {
     );
 }
 
-/// A prepared mesh gives the one-shot bytes and stats, on every path of
+/// `a` and `b` hold the same triangles (each with its corners in order: positions,
+/// normals and UVs bit for bit, and its surface), in any order, and the same vertices.
+fn assert_same_surface(a: &Mesh, b: &Mesh, name: &str) {
+    let corners = |m: &Mesh| {
+        let mut tris: Vec<Vec<u64>> = m
+            .indices
+            .iter()
+            .zip(&m.surfaces)
+            .map(|(t, s)| {
+                let mut key = vec![u64::from(s.0)];
+                for &v in t {
+                    let v = v as usize;
+                    key.extend(m.positions[v].to_array().map(f64::to_bits));
+                    if let Some(n) = &m.normals {
+                        key.extend(n[v].to_array().map(|x| u64::from(x.to_bits())));
+                    }
+                    if let Some(u) = &m.uvs {
+                        key.extend(u[v].to_array().map(|x| u64::from(x.to_bits())));
+                    }
+                }
+                key
+            })
+            .collect();
+        tris.sort_unstable();
+        tris
+    };
+    assert_eq!(corners(a), corners(b), "{name}: triangles");
+    let mut pa: Vec<[u64; 3]> = a
+        .positions
+        .iter()
+        .map(|p| p.to_array().map(f64::to_bits))
+        .collect();
+    let mut pb: Vec<[u64; 3]> = b
+        .positions
+        .iter()
+        .map(|p| p.to_array().map(f64::to_bits))
+        .collect();
+    pa.sort_unstable();
+    pb.sort_unstable();
+    assert_eq!(pa, pb, "{name}: vertices");
+    assert_eq!(a.materials, b.materials, "{name}: materials");
+}
+
+/// A prepared mesh gives the one-shot bytes and stats of its copy, on every path of
 /// `fracture_prepared`: the fast one (closed by position, the grid welds nothing more),
 /// and the fallbacks (vertices the grid welds together, a mesh that is only closed on the
 /// grid, one that is not closed at all, one that reaches too far), errors included.
@@ -152,8 +195,8 @@ fn prepared_mesh_matches_the_one_shot_cut() {
     let mut prepared_cutter = Fracturer::new();
     for (name, mesh, pattern, placement) in cases {
         let prepared = PreparedMesh::new(mesh).unwrap();
-        assert_eq!(prepared.mesh(), mesh, "{name}");
-        let a = one_shot.fracture(mesh, pattern, placement, &options());
+        assert_same_surface(prepared.mesh(), mesh, name);
+        let a = one_shot.fracture(prepared.mesh(), pattern, placement, &options());
         for call in 0..2 {
             let b = prepared_cutter.fracture_prepared(&prepared, pattern, placement, &options());
             match (&a, &b) {
