@@ -642,7 +642,7 @@ fn parallel_runs(
     caps: &[super::caps::Cap],
 ) -> Vec<std::ops::Range<usize>> {
     /// Least work worth a second thread, in triangles.
-    const MIN_WORK: u64 = 2000;
+    const MIN_WORK: u64 = 400;
     let threads = rayon::current_num_threads();
     let work: Vec<u64> = groups
         .iter()

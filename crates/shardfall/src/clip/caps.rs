@@ -306,7 +306,7 @@ impl Cut<'_> {
     #[cfg(feature = "parallel")]
     fn cap_runs(&self, data: &CapData, needed: &[(u32, u32)]) -> Vec<std::ops::Range<usize>> {
         /// Least work worth a second thread, in loop edges (some tens of microseconds).
-        const MIN_WORK: u64 = 1000;
+        const MIN_WORK: u64 = 200;
         let work: Vec<u64> = needed
             .iter()
             .map(|&(f, _)| {
