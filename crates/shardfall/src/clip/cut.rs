@@ -1493,8 +1493,14 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
         let m = idx.len();
         let mut best = None;
         let mut best_area = 0.0;
+        // Corner `k` with its neighbours (no division for the wrap-around).
+        let ear = |k: usize| {
+            let prev = if k == 0 { m - 1 } else { k - 1 };
+            let next = if k + 1 == m { 0 } else { k + 1 };
+            (idx[prev], idx[k], idx[next])
+        };
         for k in 0..m {
-            let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
+            let (a, b, c) = ear(k);
             let area = (points[b] - points[a])
                 .cross(points[c] - points[a])
                 .dot(normal);
@@ -1503,9 +1509,9 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
                 best = Some(k);
             }
         }
-        let k = best.unwrap_or(0);
-        out.push([idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]]);
-        idx.remove(k);
+        let (a, b, c) = ear(best.unwrap_or(0));
+        out.push([a, b, c]);
+        idx.remove(best.unwrap_or(0));
     }
     out.push([idx[0], idx[1], idx[2]]);
 }
