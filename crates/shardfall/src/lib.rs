@@ -17,7 +17,8 @@
 //! let total: f64 = set.fragments.iter().map(|f| f.mass.volume).sum();
 //! assert!((total - 1.0).abs() < 1e-9);
 //!
-//! // An object blasted many times is validated and analysed once; the cut is the same.
+//! // An object blasted many times is validated, laid out and analysed once; the same
+//! // fragments (their triangles in the prepared copy's spatial order).
 //! let prepared = PreparedMesh::new(&mesh).unwrap();
 //! let again = fracturer
 //!     .fracture_prepared(&prepared, &pattern, &placement, &FractureOptions::default())
