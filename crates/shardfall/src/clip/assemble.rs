@@ -934,11 +934,9 @@ fn interp_normal(mesh: &Mesh, attr: Attr) -> Vec3 {
     };
     let v = match attr {
         Attr::Orig(o) => n[o as usize],
-        Attr::Lerp(a, b, t) => n[a as usize].lerp(n[b as usize], t as f32),
+        Attr::Lerp(a, b, t) => n[a as usize].lerp(n[b as usize], t),
         Attr::Bary(c, w) => {
-            n[c[0] as usize] * w[0] as f32
-                + n[c[1] as usize] * w[1] as f32
-                + n[c[2] as usize] * w[2] as f32
+            n[c[0] as usize] * w[0] + n[c[1] as usize] * w[1] + n[c[2] as usize] * w[2]
         }
     };
     v.normalize_or(Vec3::Y)
@@ -950,11 +948,9 @@ fn interp_uv(mesh: &Mesh, attr: Attr) -> Vec2 {
     };
     match attr {
         Attr::Orig(o) => u[o as usize],
-        Attr::Lerp(a, b, t) => u[a as usize].lerp(u[b as usize], t as f32),
+        Attr::Lerp(a, b, t) => u[a as usize].lerp(u[b as usize], t),
         Attr::Bary(c, w) => {
-            u[c[0] as usize] * w[0] as f32
-                + u[c[1] as usize] * w[1] as f32
-                + u[c[2] as usize] * w[2] as f32
+            u[c[0] as usize] * w[0] + u[c[1] as usize] * w[1] + u[c[2] as usize] * w[2]
         }
     }
 }

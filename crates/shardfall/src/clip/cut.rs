@@ -145,11 +145,13 @@ impl Pool {
 }
 
 /// Where a surface vertex takes its normal and UV from (indices into the input mesh).
+/// The weights are kept as the `f32` the attributes are interpolated in (rounded once,
+/// where they are made), which keeps a clipped piece's three at 84 bytes, not 120.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Attr {
     Orig(u32),
-    Lerp(u32, u32, f64),
-    Bary([u32; 3], [f64; 3]),
+    Lerp(u32, u32, f32),
+    Bary([u32; 3], [f32; 3]),
 }
 
 /// A piece of a clipped triangle of the original surface, inside one cell (triangles
@@ -1279,7 +1281,7 @@ impl<'a> Cut<'a> {
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
                 let pf = ctx.vals(cx, plane).f;
                 let t_local = pf[i] / (pf[i] - pf[j]);
-                let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0));
+                let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0) as f32);
                 if let Some(&(_, _, id)) = ctx
                     .edge_points
                     .iter()
@@ -1311,7 +1313,7 @@ impl<'a> Cut<'a> {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
                 let edge = self.find_edge(ctx, p, q)?;
                 let bary = tri_point_barycentric_f(pv.f, qv.f);
-                let attr = Attr::Bary(orig, bary);
+                let attr = Attr::Bary(orig, bary.map(|w| w as f32));
                 if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
                     return Ok((id, attr));
                 }
