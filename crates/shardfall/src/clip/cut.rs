@@ -572,20 +572,18 @@ impl<'a> Cut<'a> {
         tri_cell.clear();
         tri_cell.resize(self.topo.triangles.len(), 0);
         clip_list.clear();
-        let (whole, degenerate) = self.classify_run(0, &mut tri_cell, &mut clip_list);
+        let (whole, degenerate) = self.classify_into(&mut tri_cell, &mut clip_list);
         self.whole += whole;
         self.degenerate += degenerate;
         self.tri_cell = tri_cell;
         self.clip_list = clip_list;
     }
 
-    /// Classifies triangles `start..start + out.len()` into `out`, pushing the clipped
-    /// ones to `list`; returns the counts of whole and degenerate triangles.
-    fn classify_run(&self, start: usize, out: &mut [u32], list: &mut Vec<u32>) -> (usize, usize) {
+    /// Classifies every triangle into `out` (as long), pushing the clipped ones to
+    /// `list`; returns the counts of whole and degenerate triangles.
+    fn classify_into(&self, out: &mut [u32], list: &mut Vec<u32>) -> (usize, usize) {
         let (mut whole, mut degenerate) = (0, 0);
-        let tris = &self.topo.triangles[start..start + out.len()];
-        for (i, (slot, &w)) in out.iter_mut().zip(tris).enumerate() {
-            let t = start + i;
+        for (t, (slot, &w)) in out.iter_mut().zip(&self.topo.triangles).enumerate() {
             *slot = if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
                 degenerate += 1;
                 DEGENERATE
@@ -718,11 +716,11 @@ impl<'a> Cut<'a> {
 
     /// The cells of welded vertices `ids` into `out` (as many). Ids follow the mesh's
     /// vertex order (a prepared mesh's is by first use in its Morton-ordered triangles),
-    /// so consecutive vertices are mostly neighbours in space: each full walk (from the previous
-    /// vertex's cell) also gives the [`Room`] around
-    /// that vertex, the anchor. A vertex closer to the anchor than every plane of its cell
-    /// is in that cell without a plane test; one closer than every plane but the nearest
-    /// needs that plane's test alone.
+    /// so consecutive vertices are mostly neighbours in space. Each full walk (from the
+    /// previous vertex's cell) also gives the [`Room`] around that vertex, the anchor: a
+    /// vertex closer to the anchor than every plane of its cell is in that cell without a
+    /// plane test; one closer than every plane but the nearest needs that plane's test
+    /// alone.
     fn locate_run(
         &self,
         ids: impl Iterator<Item = u32>,
