@@ -692,9 +692,7 @@ impl<'a> Cut<'a> {
         cells.clear();
         cells.resize(n, 0);
         let this = &*self;
-        let run = |start: usize, out: &mut [u32]| {
-            this.locate_run(start as u32..(start + out.len()) as u32, out)
-        };
+        let run = |start: usize, out: &mut [u32]| this.locate_run(start, out);
         #[cfg(feature = "parallel")]
         let result = if self.options.parallel && n >= 4096 && rayon::current_num_threads() > 1 {
             use rayon::prelude::*;
@@ -714,21 +712,16 @@ impl<'a> Cut<'a> {
         result
     }
 
-    /// The cells of welded vertices `ids` into `out` (as many). Ids follow the mesh's
-    /// vertex order (a prepared mesh's is by first use in its Morton-ordered triangles),
-    /// so consecutive vertices are mostly neighbours in space. Each full walk (from the
+    /// The cells of welded vertices `start..start + out.len()` into `out`. Ids follow the
+    /// mesh's vertex order (a prepared mesh's is by first use in its Morton-ordered
+    /// triangles), so consecutive vertices are mostly neighbours in space. Each full walk (from the
     /// previous vertex's cell) also gives the [`Room`] around that vertex, the anchor: a
     /// vertex closer to the anchor than every plane of its cell is in that cell without a
     /// plane test; one closer than every plane but the nearest needs that plane's test
     /// alone.
-    fn locate_run(
-        &self,
-        ids: impl Iterator<Item = u32>,
-        out: &mut [u32],
-    ) -> Result<(), FractureError> {
+    fn locate_run(&self, start: usize, out: &mut [u32]) -> Result<(), FractureError> {
         let (mut anchor, mut cell, mut room) = ([0f64; 3], 0u32, Room::NONE);
-        for (slot, v) in out.iter_mut().zip(ids) {
-            let x = &self.grid[v as usize];
+        for (slot, x) in out.iter_mut().zip(&self.grid[start..]) {
             let xf = x.map(|c| c as f64);
             let d = [0, 1, 2].map(|i| xf[i] - anchor[i]);
             let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
