@@ -1,11 +1,15 @@
 //! Times `Fracturer::fracture` on one mesh with a cached pattern complex, for profilers
 //! (callgrind, perf): the benchmarks' placement rule, seed 7.
 //!
-//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS [--prepared] [--parallel | --compare]`
+//! `cargo run --release --example fracture_timing -p shardfall -- MESH CELLS [--prepared] [--parallel | --compare] [--outside]`
 //! (`ITERS` repeats, default 20; the first, which builds the complex, is not timed).
 //! With `--prepared` the mesh is made a `PreparedMesh` once, untimed, and every call is
 //! `Fracturer::fracture_prepared`; without it every call is the one-shot `fracture`.
 //! `--parallel` sets `FractureOptions::parallel` (rayon's pool: `RAYON_NUM_THREADS`).
+//! This thread is then one of the pool's threads (rayon's `use_current_thread`), as in a
+//! program that fractures from its main loop and sets rayon up for it: each call then
+//! runs here, without handing the call to a pool thread and waiting to be woken at its
+//! end. `--outside` leaves rayon's default pool, this thread outside it.
 //! `--compare` alternates sequential and parallel calls (`ITERS` pairs), so that both
 //! meet the same machine, and prints both medians and the median of the pairs' ratios.
 
@@ -30,6 +34,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
+    let outside = flags.iter().any(|f| f == "--outside");
+    if (parallel || flags.iter().any(|f| f == "--compare")) && !outside {
+        rayon::ThreadPoolBuilder::new()
+            .use_current_thread()
+            .build_global()?;
+    }
     let mesh = io::load_merged(std::path::Path::new(&path))?;
     let (lo, hi) = mesh.bounds().ok_or("empty mesh")?;
     let placement = Placement::random(7, (lo + hi) * 0.5, 0.5 * (hi - lo).length() * 0.5);

@@ -303,27 +303,20 @@ impl Cut<'_> {
                 sc,
             )
         };
-        #[cfg(feature = "parallel")]
-        if self.options.parallel {
-            let runs = parallel_runs(groups, group_sides, sides, caps);
-            if runs.len() > 1 {
-                use rayon::prelude::*;
-                // One scratch per thread of the pool (its arrays stay warm in that
-                // thread's cache), taken by the runs that thread executes.
-                let mut spare = std::mem::take(&mut scratch.spare);
-                spare.resize_with(rayon::current_num_threads(), Default::default);
-                let outs: Vec<Vec<GroupOut>> = runs
-                    .par_iter()
-                    .map(|run| {
-                        let i = rayon::current_thread_index().unwrap_or(0) % spare.len();
-                        let mut sc = spare[i].lock().unwrap_or_else(|e| e.into_inner());
-                        sc.prepare(pool, orig);
-                        run.clone().map(|g| one(&mut sc, g)).collect()
-                    })
-                    .collect();
-                scratch.spare = spare;
-                return outs.into_iter().flatten().collect();
-            }
+        let members = self.crew.members();
+        let runs = parallel_runs(groups, group_sides, sides, caps, members);
+        if runs.len() > 1 {
+            // One scratch per thread of the crew (its arrays stay warm in that thread's
+            // cache), taken by the runs that thread executes.
+            let mut spare = std::mem::take(&mut scratch.spare);
+            spare.resize_with(members, Default::default);
+            let outs: Vec<Vec<GroupOut>> = self.crew.map(runs, |member, run| {
+                let mut sc = spare[member].lock().unwrap_or_else(|e| e.into_inner());
+                sc.prepare(pool, orig);
+                run.map(|g| one(&mut sc, g)).collect()
+            });
+            scratch.spare = spare;
+            return outs.into_iter().flatten().collect();
         }
         scratch.prepare(pool, orig);
         (0..groups.len()).map(|g| one(scratch, g)).collect()
@@ -466,7 +459,6 @@ impl Cut<'_> {
         let stamp = sc.next_stamp();
         let mut g = GroupMesh {
             stamp,
-            seams: FxMap::default(),
             positions: Vec::with_capacity(expect),
             normals: Vec::with_capacity(if has_normals { expect } else { 0 }),
             uvs: Vec::with_capacity(expect),
@@ -480,6 +472,7 @@ impl Cut<'_> {
             mass: MassSums::default(),
         };
         sc.uf.clear();
+        sc.seams.clear();
         sc.mass_local.clear();
         // Out of the scratch while the surface is built, so that the compiler sees the
         // vertex pushes cannot move it (no reload per corner).
@@ -633,17 +626,16 @@ struct PieceOut {
 }
 
 /// Contiguous runs of groups of about equal work (their triangles), a few per thread of
-/// rayon's pool; a single run when there is too little to share.
-#[cfg(feature = "parallel")]
+/// the crew (`threads`); a single run when there is too little to share.
 fn parallel_runs(
     groups: &[GroupKey],
     group_sides: &[std::ops::Range<usize>],
     sides: &[CapSide],
     caps: &[super::caps::Cap],
+    threads: usize,
 ) -> Vec<std::ops::Range<usize>> {
     /// Least work worth a second thread, in triangles.
     const MIN_WORK: u64 = 400;
-    let threads = rayon::current_num_threads();
     let work: Vec<u64> = groups
         .iter()
         .zip(group_sides)
@@ -666,10 +658,6 @@ fn parallel_runs(
 struct GroupMesh {
     /// The group's stamp in the [`Scratch`].
     stamp: u32,
-    /// A pool vertex on a cap's rim has two attribute variants in one group (the
-    /// surface's and the cap's), which the scratch's slots hold; a third (a UV seam on a
-    /// cut edge, or a cell edge where two caps meet) goes through this map.
-    seams: FxMap<(u32, u64), u32>,
     positions: Vec<DVec3>,
     normals: Vec<Vec3>,
     uvs: Vec<Vec2>,
@@ -750,7 +738,7 @@ impl GroupMesh {
         } else if s1.variant == variant {
             Some(s1.idx)
         } else {
-            self.seams.get(&(pool, variant)).copied()
+            sc.seams.get(&(pool, variant)).copied()
         };
         if let Some(id) = existing {
             return id;
@@ -769,7 +757,7 @@ impl GroupMesh {
         } else if s1.stamp != stamp {
             sc.slots[p][1] = slot;
         } else {
-            self.seams.insert((pool, variant), id);
+            sc.seams.insert((pool, variant), id);
         }
         id
     }
@@ -826,37 +814,52 @@ impl GroupMesh {
     /// `piece_of[i]`: each piece keeps its triangles in group order and numbers its
     /// vertices by first use among them, as if it had been built alone.
     fn split(&self, piece_of: &[u32], pieces: usize, src: &Mesh) -> Vec<(Mesh, (DVec3, DVec3))> {
-        let mut out: Vec<(Mesh, (DVec3, DVec3))> = (0..pieces)
-            .map(|_| {
+        // Each vertex's number in its piece, and the pieces' sizes, first: every piece's
+        // arrays are then made once at their size (growing them would reallocate, which
+        // with glibc's allocator can wait on another thread's arena).
+        let mut remap = vec![u32::MAX; self.positions.len()];
+        let mut sizes = vec![(0u32, 0u32); pieces];
+        for (i, t) in self.indices.iter().enumerate() {
+            let size = &mut sizes[piece_of[i] as usize];
+            size.1 += 1;
+            for &x in t {
+                if remap[x as usize] == u32::MAX {
+                    remap[x as usize] = size.0;
+                    size.0 += 1;
+                }
+            }
+        }
+        let mut out: Vec<(Mesh, (DVec3, DVec3))> = sizes
+            .iter()
+            .map(|&(nv, nt)| {
+                let (nv, nt) = (nv as usize, nt as usize);
                 let mesh = Mesh {
-                    normals: self.has_normals.then(Vec::new),
-                    uvs: Some(Vec::new()),
+                    positions: vec![DVec3::ZERO; nv],
+                    normals: self.has_normals.then(|| vec![Vec3::ZERO; nv]),
+                    uvs: Some(vec![Vec2::ZERO; nv]),
+                    indices: Vec::with_capacity(nt),
+                    surfaces: Vec::with_capacity(nt),
                     materials: src.materials.clone(),
-                    ..Mesh::default()
                 };
                 (mesh, (DVec3::INFINITY, DVec3::NEG_INFINITY))
             })
             .collect();
-        let mut remap = vec![u32::MAX; self.positions.len()];
         for (i, t) in self.indices.iter().enumerate() {
             let (mesh, (lo, hi)) = &mut out[piece_of[i] as usize];
-            let tri = t.map(|x| {
-                let x = x as usize;
-                if remap[x] == u32::MAX {
-                    remap[x] = mesh.positions.len() as u32;
-                    let pos = self.positions[x];
-                    mesh.positions.push(pos);
-                    *lo = lo.min(pos);
-                    *hi = hi.max(pos);
-                    if let Some(n) = &mut mesh.normals {
-                        n.push(self.normals[x]);
-                    }
-                    if let Some(u) = &mut mesh.uvs {
-                        u.push(self.uvs[x]);
-                    }
+            let tri = t.map(|x| remap[x as usize]);
+            for (&x, &v) in t.iter().zip(&tri) {
+                let (x, v) = (x as usize, v as usize);
+                let pos = self.positions[x];
+                mesh.positions[v] = pos;
+                *lo = lo.min(pos);
+                *hi = hi.max(pos);
+                if let Some(n) = &mut mesh.normals {
+                    n[v] = self.normals[x];
                 }
-                remap[x]
-            });
+                if let Some(u) = &mut mesh.uvs {
+                    u[v] = self.uvs[x];
+                }
+            }
             mesh.indices.push(tri);
             mesh.surfaces.push(self.surfaces[i]);
         }
@@ -891,8 +894,11 @@ pub(crate) struct Scratch {
     uf: Vec<u32>,
     /// The mass integral's per-vertex terms (see [`MassProperties::of_triangles_in`]).
     mass_local: Vec<crate::fragment::mass::MassTerms>,
-    /// The parallel assembly's scratch, one per thread of rayon's pool.
-    #[cfg(feature = "parallel")]
+    /// A pool vertex on a cap's rim has two attribute variants in one group (the
+    /// surface's and the cap's), which `slots` hold; a third (a UV seam on a cut edge, or
+    /// a cell edge where two caps meet) goes through this map (cleared for each group).
+    seams: FxMap<(u32, u64), u32>,
+    /// The parallel assembly's scratch, one per thread of the crew.
     spare: Vec<std::sync::Mutex<Scratch>>,
     /// The cap stage's (see [`CapScratch`]).
     caps: CapScratch,

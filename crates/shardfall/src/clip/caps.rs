@@ -8,7 +8,7 @@
 //! complex edges to the bounding box (which is outside) and counting crossings on the way.
 
 use super::cut::{Crossing, Cut, FxMap, Seg};
-use super::triangulate::triangulate;
+use super::triangulate::{triangulate_with, EarScratch};
 use super::FractureError;
 use crate::mesh::plane_axes;
 use glam::{DVec2, DVec3};
@@ -77,8 +77,7 @@ struct CapData {
 #[derive(Default)]
 pub(crate) struct CapScratch {
     main: CapCtx,
-    /// One per thread of rayon's pool, for the parallel cut.
-    #[cfg(feature = "parallel")]
+    /// One per thread of the crew, for the parallel cut.
     spare: Vec<std::sync::Mutex<CapCtx>>,
 }
 
@@ -100,6 +99,8 @@ struct CapCtx {
     /// A cap's loops in local indices (the first ones; their storage is kept).
     idx_loops: Vec<Vec<u32>>,
     chain: ChainScratch,
+    /// The ear clipping's buffers.
+    ear: EarScratch,
 }
 
 impl CapCtx {
@@ -218,11 +219,7 @@ impl Cut<'_> {
             }
         }
         let this = &*self;
-        #[cfg(feature = "parallel")]
         let shared = this.caps_shared(&data, &needed, scratch);
-        // Without the `parallel` feature the caps are always made on this thread.
-        #[cfg(not(feature = "parallel"))]
-        let shared: Option<Result<Vec<CapOutcome>, FractureError>> = None;
         let outcomes = match shared {
             Some(outcomes) => outcomes?,
             None => {
@@ -254,42 +251,38 @@ impl Cut<'_> {
         })
     }
 
-    /// The caps of `needed`, in order, computed in runs on rayon's threads (one context
-    /// per thread of the pool, taken by the runs that thread executes, so its stamp array
+    /// The caps of `needed`, in order, computed in runs shared with the crew (one context
+    /// per thread of the crew, taken by the runs that thread executes, so its stamp array
     /// stays warm in that thread's cache); `None` when the cut is not parallel or too
     /// small to share.
-    #[cfg(feature = "parallel")]
     fn caps_shared(
         &self,
         data: &CapData,
         needed: &[(u32, u32)],
         scratch: &mut CapScratch,
     ) -> Option<Result<Vec<CapOutcome>, FractureError>> {
-        use rayon::prelude::*;
-        if !self.options.parallel || rayon::current_num_threads() < 2 {
+        let members = self.crew.members();
+        if members < 2 {
             return None;
         }
-        let runs = self.cap_runs(data, needed);
+        let runs = self.cap_runs(data, needed, members);
         if runs.len() < 2 {
             return None;
         }
         let spare = &mut scratch.spare;
-        spare.resize_with(rayon::current_num_threads(), Default::default);
+        spare.resize_with(members, Default::default);
         for c in spare.iter_mut() {
             c.get_mut().unwrap_or_else(|e| e.into_inner()).begin();
         }
         let spare = &*spare;
-        let done: Vec<Result<Vec<CapOutcome>, FractureError>> = runs
-            .par_iter()
-            .map(|run| {
-                let i = rayon::current_thread_index().unwrap_or(0) % spare.len();
-                let mut ctx = spare[i].lock().unwrap_or_else(|e| e.into_inner());
-                needed[run.clone()]
+        let done: Vec<Result<Vec<CapOutcome>, FractureError>> =
+            self.crew.map(runs, |member, run| {
+                let mut ctx = spare[member].lock().unwrap_or_else(|e| e.into_inner());
+                needed[run]
                     .iter()
                     .map(|&(f, k)| self.cap(data, &mut ctx, f, k))
                     .collect()
-            })
-            .collect();
+            });
         let mut outcomes = Vec::with_capacity(needed.len());
         for run in done {
             match run {
@@ -301,10 +294,14 @@ impl Cut<'_> {
     }
 
     /// Contiguous runs of `needed` of about equal work (a face's cut segments and
-    /// corners), a few per thread of rayon's pool; a single run when there is too little
-    /// to share.
-    #[cfg(feature = "parallel")]
-    fn cap_runs(&self, data: &CapData, needed: &[(u32, u32)]) -> Vec<std::ops::Range<usize>> {
+    /// corners), a few per thread of the crew's `members`; a single run when there is
+    /// too little to share.
+    fn cap_runs(
+        &self,
+        data: &CapData,
+        needed: &[(u32, u32)],
+        members: usize,
+    ) -> Vec<std::ops::Range<usize>> {
         /// Least work worth a second thread, in loop edges (some tens of microseconds).
         const MIN_WORK: u64 = 200;
         let work: Vec<u64> = needed
@@ -317,10 +314,7 @@ impl Cut<'_> {
         if needed.len() < 2 || total < MIN_WORK {
             return std::iter::once(0..needed.len()).collect();
         }
-        super::cut::balanced_runs(
-            &work,
-            rayon::current_num_threads() * super::cut::RUNS_PER_THREAD,
-        )
+        super::cut::balanced_runs(&work, members * super::cut::RUNS_PER_THREAD)
     }
 
     /// The cap of face `f` for component `comp` (its corners already in the pool).
@@ -391,9 +385,10 @@ impl Cut<'_> {
         let Some(loops) = loops else {
             return Ok(CapOutcome::Empty);
         };
-        let Some(loops) = loops else {
+        let Some(n_loops) = loops else {
             return Ok(CapOutcome::Inconsistent);
         };
+        let loops = &ctx.chain.loops[..n_loops];
         // Project on the front's outward plane.
         let plane = &cx.planes[face.plane as usize];
         let nf = plane.normal_f64();
@@ -451,7 +446,7 @@ impl Cut<'_> {
         }));
         // A polygon of n corners has n − 2 triangles, each hole bridged two more.
         let mut tris = Vec::with_capacity(n_edges + 2 * idx_loops.len());
-        let fell_back = triangulate(pts, idx_loops, &mut tris);
+        let fell_back = triangulate_with(pts, idx_loops, &mut tris, &mut ctx.ear);
         for t in &mut tris {
             *t = t.map(|i| verts[i as usize]);
         }
@@ -480,24 +475,26 @@ struct ChainScratch {
     to: Vec<u32>,
     cursor: Vec<u32>,
     used: Vec<bool>,
-    lp: Vec<u32>,
+    /// The loops found: the first ones (their storage is kept).
+    loops: Vec<Vec<u32>>,
 }
 
-/// Splits a balanced set of directed edges into closed loops. `None` when some vertex has
-/// more edges out than in (the boundary is not a cycle).
+/// Splits a balanced set of directed edges into closed loops, left in the first entries
+/// of `sc.loops`; returns how many. `None` when some vertex has more edges out than in
+/// (the boundary is not a cycle).
 ///
 /// Each step takes the lowest-numbered unused edge out of the current vertex. Edges are
 /// found through a list sorted by `(origin, number)`; since loops start at the lowest
 /// unused edge and every step takes the lowest unused edge of its origin, each origin's
 /// edges are used in that order, so a cursor per origin finds the next one.
-fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<Vec<Vec<u32>>> {
+fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
     let n = edges.len();
     let ChainScratch {
         by_from,
         to,
         cursor,
         used,
-        lp,
+        loops,
     } = sc;
     by_from.clear();
     by_from.extend(
@@ -522,13 +519,17 @@ fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<Vec<Vec<u3
     let run_of = |v: u32| by_from.partition_point(|&k| origin(k) < v);
     used.clear();
     used.resize(n, false);
-    let mut loops = Vec::new();
+    let mut count = 0;
     for start in 0..n {
         if used[start] {
             continue;
         }
         // The lowest unused edge: first unused of its origin's run.
         cursor[run_of(edges[start].0)] += 1;
+        if loops.len() == count {
+            loops.push(Vec::new());
+        }
+        let lp = &mut loops[count];
         lp.clear();
         let mut e = start;
         loop {
@@ -547,10 +548,10 @@ fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<Vec<Vec<u3
                 _ => break,
             }
         }
-        if lp.len() >= 3 {
-            loops.push(lp.clone());
-        }
         // A back-and-forth pair encloses nothing.
+        if lp.len() >= 3 {
+            count += 1;
+        }
     }
-    Some(loops)
+    Some(count)
 }

@@ -7,6 +7,7 @@
 //! bits.
 
 use super::complex::{Complex, GRID};
+use super::crew::Crew;
 use super::FractureError;
 use super::FractureOptions;
 use crate::math::exact::{
@@ -109,7 +110,6 @@ impl Pool {
     }
 
     /// An empty worker pool whose vertices are numbered from `base` (the welded count).
-    #[cfg(feature = "parallel")]
     fn worker(base: usize, mut reuse: Pool) -> Self {
         reuse.map.clear();
         reuse.pos.clear();
@@ -190,7 +190,6 @@ const GROW: f64 = 1.0 + 1e-9;
 const SHRINK: f64 = 1.0 - 1e-9;
 
 /// Runs of work per thread in the parallel cut's shared stages.
-#[cfg(feature = "parallel")]
 pub(crate) const RUNS_PER_THREAD: usize = 4;
 
 /// Component of an input triangle left out of the cut (one of a reversed pair).
@@ -252,6 +251,8 @@ pub(crate) struct Cut<'a> {
     pub topo: &'a Topology,
     pub placement: &'a Placement,
     pub options: &'a FractureOptions,
+    /// The threads the stages are shared with (the caller alone when not parallel).
+    pub crew: &'a Crew<'a>,
     pub grid: Vec<Coord>,
     pub vertex_cell: Vec<u32>,
     pub comp_of_tri: &'a [u32],
@@ -310,7 +311,6 @@ pub(crate) struct Sink {
 
 impl Sink {
     /// Clears a (reused) sink for a worker whose new vertices are numbered from `base`.
-    #[cfg(feature = "parallel")]
     fn reset_worker(&mut self, base: usize) {
         self.pool = Pool::worker(base, std::mem::take(&mut self.pool));
         self.surf.clear();
@@ -435,6 +435,7 @@ impl<'a> Cut<'a> {
         grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
+        crew: &'a Crew<'a>,
         buffers: &mut Buffers,
     ) -> Result<Self, FractureError> {
         // Largest mesh coordinate, for the filters' error bounds.
@@ -488,6 +489,7 @@ impl<'a> Cut<'a> {
             topo,
             placement,
             options,
+            crew,
             grid,
             vertex_cell: Vec::new(),
             comp_of_tri,
@@ -608,23 +610,20 @@ impl<'a> Cut<'a> {
     /// [`FractureOptions::parallel`](super::FractureOptions::parallel) in contiguous
     /// runs of the list on rayon's threads, merged in order.
     fn run_into(&mut self, out: &mut Sink) -> Result<(), FractureError> {
-        #[cfg(feature = "parallel")]
-        if self.options.parallel {
-            let runs = self.parallel_runs();
-            if runs.len() > 1 {
-                return self.run_parallel(out, &runs);
-            }
+        let runs = self.parallel_runs();
+        if runs.len() > 1 {
+            return self.run_parallel(out, &runs);
         }
         self.triangles(out, 0..self.clip_list.len())
     }
 
     /// Contiguous runs of the clip list of equal length (clipped triangles cost about
-    /// the same), a few per thread; a single run when there are too few to share.
-    #[cfg(feature = "parallel")]
+    /// the same), a few per thread of the crew; a single run when there are too few to
+    /// share.
     fn parallel_runs(&self) -> Vec<std::ops::Range<usize>> {
         /// Fewest clipped triangles worth a second thread (a few hundred microseconds).
         const MIN_CLIPPED: usize = 160;
-        let threads = rayon::current_num_threads();
+        let threads = self.crew.members();
         let n = self.clip_list.len();
         if threads < 2 || n < MIN_CLIPPED {
             return std::iter::once(0..n).collect();
@@ -638,13 +637,11 @@ impl<'a> Cut<'a> {
     /// merge gives each its id in `out` (an existing one for a key seen in an earlier
     /// run), which reproduces the sequential numbering by first appearance. Positions
     /// depend on the key alone, so they agree bit for bit.
-    #[cfg(feature = "parallel")]
     fn run_parallel(
         &mut self,
         out: &mut Sink,
         runs: &[std::ops::Range<usize>],
     ) -> Result<(), FractureError> {
-        use rayon::prelude::*;
         let base = self.topo.welded_positions.len();
         let mut workers = std::mem::take(&mut self.spare);
         workers.resize_with(runs.len() - 1, Sink::default);
@@ -652,22 +649,19 @@ impl<'a> Cut<'a> {
             w.reset_worker(base);
         }
         let this = &*self;
-        let mut sinks: Vec<&mut Sink> = std::iter::once(out).chain(workers.iter_mut()).collect();
-        let results: Vec<Result<(), FractureError>> = sinks
-            .par_iter_mut()
-            .zip(runs.par_iter())
-            .map(|(sink, run)| this.triangles(sink, run.clone()))
+        let jobs: Vec<(&mut Sink, std::ops::Range<usize>)> = std::iter::once(&mut *out)
+            .chain(workers.iter_mut())
+            .zip(runs.iter().cloned())
             .collect();
-        let (out, rest) = sinks
-            .split_first_mut()
-            .ok_or_else(|| FractureError::Internal("a parallel cut without runs".into()))?;
+        let results = self
+            .crew
+            .map(jobs, |_, (sink, run)| this.triangles(sink, run));
         // Every run's error (the first in run order) before anything is merged.
         results.into_iter().collect::<Result<Vec<()>, _>>()?;
         let mut remap = Vec::new();
-        for w in rest.iter_mut() {
+        for w in &mut workers {
             merge(out, w, base, &mut remap);
         }
-        drop(sinks);
         self.spare = workers;
         Ok(())
     }
@@ -693,21 +687,18 @@ impl<'a> Cut<'a> {
         cells.resize(n, 0);
         let this = &*self;
         let run = |start: usize, out: &mut [u32]| this.locate_run(start, out);
-        #[cfg(feature = "parallel")]
-        let result = if self.options.parallel && n >= 4096 && rayon::current_num_threads() > 1 {
-            use rayon::prelude::*;
-            let chunk = n
-                .div_ceil(rayon::current_num_threads() * RUNS_PER_THREAD)
-                .max(1);
-            cells
-                .par_chunks_mut(chunk)
-                .enumerate()
-                .try_for_each(|(k, out)| run(k * chunk, out))
+        let threads = self.crew.members();
+        let result = if n >= 4096 && threads > 1 {
+            let chunk = n.div_ceil(threads * RUNS_PER_THREAD).max(1);
+            let jobs: Vec<(usize, &mut [u32])> = cells.chunks_mut(chunk).enumerate().collect();
+            let results = self.crew.map(jobs, |_, (k, out)| run(k * chunk, out));
+            results
+                .into_iter()
+                .collect::<Result<Vec<()>, _>>()
+                .map(|_| ())
         } else {
             run(0, &mut cells)
         };
-        #[cfg(not(feature = "parallel"))]
-        let result = run(0, &mut cells);
         self.vertex_cell = cells;
         result
     }
@@ -1390,7 +1381,6 @@ impl<'a> Cut<'a> {
 /// `work` (per item) cut into at most `k` contiguous runs of about equal total, in order.
 /// Several runs per thread: a thread the machine stalls holds up only a small one while
 /// the others take the rest.
-#[cfg(feature = "parallel")]
 pub(crate) fn balanced_runs(work: &[u64], k: usize) -> Vec<std::ops::Range<usize>> {
     let total: u64 = work.iter().sum();
     let k = k.clamp(1, work.len().max(1)) as u64;
@@ -1412,7 +1402,6 @@ pub(crate) fn balanced_runs(work: &[u64], k: usize) -> Vec<std::ops::Range<usize
 
 /// Appends worker `w`'s output to `out` (see [`Cut::run_parallel`]); `base` is the welded
 /// vertex count, `remap` scratch.
-#[cfg(feature = "parallel")]
 fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
     remap.clear();
     for (&key, &pos) in w.pool.keys.iter().zip(&w.pool.pos) {
@@ -1509,7 +1498,7 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
     out.push([idx[0], idx[1], idx[2]]);
 }
 
-#[cfg(all(test, feature = "parallel"))]
+#[cfg(test)]
 mod tests {
     use super::balanced_runs;
 

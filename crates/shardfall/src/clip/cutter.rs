@@ -2,6 +2,7 @@
 
 use super::complex::{fingerprint, Complex};
 use super::complex::{BOX_UNITS, GRID};
+use super::crew::Crew;
 use super::cut::Cut;
 use crate::fragment::FragmentSet;
 use crate::math::exact::Coord;
@@ -231,18 +232,19 @@ impl Fracturer {
         placement: &Placement,
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
-        super::crew::awake(options.parallel, || {
-            self.fracture_here(mesh, pattern, placement, options)
+        super::crew::awake(options.parallel, |crew| {
+            self.fracture_here(mesh, pattern, placement, options, crew)
         })
     }
 
-    /// [`Fracturer::fracture`] on this thread (the crew, if any, awake).
+    /// [`Fracturer::fracture`] on this thread, its stages shared with `crew`.
     fn fracture_here(
         &mut self,
         mesh: &Mesh,
         pattern: &Pattern,
         placement: &Placement,
         options: &FractureOptions,
+        crew: &Crew,
     ) -> Result<FragmentSet, FractureError> {
         check_inputs(placement, options)?;
         let t0 = std::time::Instant::now();
@@ -289,6 +291,7 @@ impl Fracturer {
             grid,
             placement,
             options,
+            crew,
             [t0, t1, t2],
         )
     }
@@ -310,18 +313,19 @@ impl Fracturer {
         placement: &Placement,
         options: &FractureOptions,
     ) -> Result<FragmentSet, FractureError> {
-        super::crew::awake(options.parallel, || {
-            self.fracture_prepared_here(prepared, pattern, placement, options)
+        super::crew::awake(options.parallel, |crew| {
+            self.fracture_prepared_here(prepared, pattern, placement, options, crew)
         })
     }
 
-    /// [`Fracturer::fracture_prepared`] on this thread (the crew, if any, awake).
+    /// [`Fracturer::fracture_prepared`] on this thread, its stages shared with `crew`.
     fn fracture_prepared_here(
         &mut self,
         prepared: &PreparedMesh,
         pattern: &Pattern,
         placement: &Placement,
         options: &FractureOptions,
+        crew: &Crew,
     ) -> Result<FragmentSet, FractureError> {
         check_inputs(placement, options)?;
         let t0 = std::time::Instant::now();
@@ -329,15 +333,10 @@ impl Fracturer {
         // by at most √3/2 < 1).
         let apart = prepared.separation / placement.scale * GRID >= 4.0;
         let Some((closed, grid)) = prepared.closed.as_ref().and_then(|closed| {
-            snap_welded(
-                &prepared.topo.welded_positions,
-                placement,
-                apart,
-                options.parallel,
-            )
-            .map(|grid| (closed, grid))
+            snap_welded(&prepared.topo.welded_positions, placement, apart, crew)
+                .map(|grid| (closed, grid))
         }) else {
-            return self.fracture_here(&prepared.mesh, pattern, placement, options);
+            return self.fracture_here(&prepared.mesh, pattern, placement, options, crew);
         };
         let t1 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
@@ -349,6 +348,7 @@ impl Fracturer {
             grid,
             placement,
             options,
+            crew,
             [t0, t0, t1],
         )
     }
@@ -365,6 +365,7 @@ impl Fracturer {
         grid: Vec<Coord>,
         placement: &Placement,
         options: &FractureOptions,
+        crew: &Crew,
         [t0, t1, t2]: [std::time::Instant; 3],
     ) -> Result<FragmentSet, FractureError> {
         let components = (closed.count, &closed.comp_of_tri[..]);
@@ -376,6 +377,7 @@ impl Fracturer {
             grid,
             placement,
             options,
+            crew,
             &mut self.buffers,
         )?;
         cut.reversed_dropped = closed.reversed;
@@ -843,26 +845,25 @@ fn snap_run(welded: &[glam::DVec3], placement: &Placement, out: &mut [Coord]) ->
 /// them together and the mesh fits the box; `None` otherwise (the caller falls back to
 /// [`weld_on_grid`], which then finds the same weld or the same error). With `apart`
 /// (the vertices are known to be further apart than the grid can merge) no table is
-/// needed; with `parallel` too, the points are computed on rayon's threads.
+/// needed; then the points are computed in runs shared with `crew`.
 fn snap_welded(
     welded: &[glam::DVec3],
     placement: &Placement,
     apart: bool,
-    parallel: bool,
+    crew: &Crew,
 ) -> Option<Vec<Coord>> {
     if apart {
         let mut grid: Vec<Coord> = vec![[0; 3]; welded.len()];
-        #[cfg(feature = "parallel")]
-        if parallel && welded.len() >= 4096 {
-            use rayon::prelude::*;
+        if crew.members() > 1 && welded.len() >= 4096 {
             const CHUNK: usize = 1024;
-            let ok = grid
-                .par_chunks_mut(CHUNK)
-                .zip(welded.par_chunks(CHUNK))
-                .all(|(g, w)| snap_run(w, placement, g));
+            let jobs: Vec<(&mut [Coord], &[glam::DVec3])> =
+                grid.chunks_mut(CHUNK).zip(welded.chunks(CHUNK)).collect();
+            let ok = crew
+                .map(jobs, |_, (g, w)| snap_run(w, placement, g))
+                .into_iter()
+                .all(|ok| ok);
             return ok.then_some(grid);
         }
-        let _ = parallel;
         return snap_run(welded, placement, &mut grid).then_some(grid);
     }
     let mut extent: f64 = 0.0;

@@ -12,6 +12,27 @@ use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 /// Triangulates the region bounded by `loops` (counter-clockwise outer loops, clockwise
 /// holes; indices into `pts`). Returns true when the fallback was needed.
 pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
+    triangulate_with(pts, loops, out, &mut EarScratch::default())
+}
+
+/// The ear clipping's buffers, kept by a caller that triangulates many caps (they would
+/// otherwise be allocated and freed for every cap).
+#[derive(Default)]
+pub(crate) struct EarScratch {
+    p: Vec<DVec2>,
+    prev: Vec<u32>,
+    next: Vec<u32>,
+    reflex: Vec<(u32, u32)>,
+    alive: Vec<bool>,
+}
+
+/// [`triangulate`] with the ear clipping's buffers in `scratch`.
+pub(crate) fn triangulate_with(
+    pts: &[DVec2],
+    loops: &[Vec<u32>],
+    out: &mut Vec<[u32; 3]>,
+    scratch: &mut EarScratch,
+) -> bool {
     if loops.len() == 1 && strictly_convex(pts, &loops[0]) {
         let l = &loops[0];
         for k in 1..l.len() - 1 {
@@ -19,7 +40,7 @@ pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32;
         }
         return false;
     }
-    if ear_clip_exact(pts, loops, out) {
+    if ear_clip_exact(pts, loops, out, scratch) {
         return false;
     }
     if let Some(tris) = cdt(pts, loops) {
@@ -50,7 +71,12 @@ pub(crate) fn triangulate(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32;
 /// corners looked at pass a budget linear in the loop's size (many reflex corners near
 /// many ears; a fraction of what the constrained Delaunay path would cost): that path then
 /// decides.
-fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
+fn ear_clip_exact(
+    pts: &[DVec2],
+    loops: &[Vec<u32>],
+    out: &mut Vec<[u32; 3]>,
+    scratch: &mut EarScratch,
+) -> bool {
     // Every loop a region of its own, checked before any is clipped.
     if loops.iter().any(|l| {
         l.len() < 3 || l.iter().any(|&i| !pts[i as usize].is_finite()) || signed_area(pts, l) <= 0.0
@@ -65,10 +91,13 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
             robust::Coord { x: c.x, y: c.y },
         )
     };
-    let mut p: Vec<DVec2> = Vec::new();
-    let (mut prev, mut next) = (Vec::new(), Vec::new());
-    let mut reflex: Vec<(u32, u32)> = Vec::new();
-    let mut alive: Vec<bool> = Vec::new();
+    let EarScratch {
+        p,
+        prev,
+        next,
+        reflex,
+        alive,
+    } = scratch;
     for l in loops {
         let n = l.len();
         p.clear();
@@ -80,7 +109,7 @@ fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) ->
         alive.clear();
         alive.resize(n, true);
         // Small loops (most caps) scan their few reflex corners whole, as earcut does.
-        let zkey = (n >= ZOrder::MIN_CORNERS).then(|| ZOrder::new(&p));
+        let zkey = (n >= ZOrder::MIN_CORNERS).then(|| ZOrder::new(p));
         let key = |q: DVec2| zkey.as_ref().map_or(0, |z| z.key(q));
         reflex.clear();
         reflex.extend(
@@ -562,6 +591,11 @@ fn ear_clip(pts: &[DVec2], poly: &[u32], out: &mut Vec<[u32; 3]>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The ear clipping with buffers of its own.
+    fn ear_clip_exact(pts: &[DVec2], loops: &[Vec<u32>], out: &mut Vec<[u32; 3]>) -> bool {
+        super::ear_clip_exact(pts, loops, out, &mut EarScratch::default())
+    }
 
     fn square_with_hole() -> (Vec<DVec2>, Vec<Vec<u32>>) {
         let pts = vec![
