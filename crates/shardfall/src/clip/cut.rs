@@ -617,9 +617,11 @@ impl<'a> Cut<'a> {
         self.triangles(out, 0..self.clip_list.len())
     }
 
-    /// Contiguous runs of the clip list of equal length (clipped triangles cost about
-    /// the same), a few per thread of the crew; a single run when there are too few to
-    /// share.
+    /// Contiguous runs of the clip list: a first run of one thread's share, then a few
+    /// runs per thread of equal length (clipped triangles cost about the same) for the
+    /// rest; a single run when there are too few to share. The thread that shares the
+    /// stage out takes the first run, which goes straight into the cut's own output; the
+    /// others are merged into it afterwards, so a large first run leaves less to merge.
     fn parallel_runs(&self) -> Vec<std::ops::Range<usize>> {
         /// Fewest clipped triangles worth a second thread (a few hundred microseconds).
         const MIN_CLIPPED: usize = 160;
@@ -628,8 +630,11 @@ impl<'a> Cut<'a> {
         if threads < 2 || n < MIN_CLIPPED {
             return std::iter::once(0..n).collect();
         }
+        let first = n / threads;
         let k = threads * RUNS_PER_THREAD;
-        (0..k).map(|i| i * n / k..(i + 1) * n / k).collect()
+        std::iter::once(0..first)
+            .chain((0..k).map(|i| first + i * (n - first) / k..first + (i + 1) * (n - first) / k))
+            .collect()
     }
 
     /// The parallel cut: the first run into `out`, the others into worker sinks, merged
