@@ -237,8 +237,11 @@ impl Cut<'_> {
                 tc2.elapsed().as_secs_f64() * 1e3
             );
         }
-        // Bond areas, summed per pair in cap-triangle order.
-        let mut shared: Vec<((u32, u32), f64)> = Vec::new();
+        // Bond areas, summed per pair in cap-triangle order: the areas in that order, in
+        // runs of one pair (a cap side is mostly one fragment's), the runs sorted stably by
+        // pair and summed in turn.
+        let mut areas: Vec<f64> = Vec::new();
+        let mut runs: Vec<((u32, u32), u32, u32)> = Vec::new();
         for (ci, cap) in caps.iter().enumerate() {
             for (ti, t) in cap.tris.iter().enumerate() {
                 let k = (cap_base[ci] as usize) + ti;
@@ -247,16 +250,34 @@ impl Cut<'_> {
                     continue;
                 }
                 let p = t.map(|v| self.pool.pos[v as usize]);
-                let area = (p[1] - p[0]).cross(p[2] - p[0]).length() * 0.5;
-                shared.push(((a.min(b), a.max(b)), area));
+                let pair = (a.min(b), a.max(b));
+                let at = areas.len() as u32;
+                areas.push((p[1] - p[0]).cross(p[2] - p[0]).length() * 0.5);
+                match runs.last_mut() {
+                    Some(run) if run.0 == pair && run.2 == at => run.2 = at + 1,
+                    _ => runs.push((pair, at, at + 1)),
+                }
             }
         }
-        shared.sort_by_key(|s| s.0);
+        runs.sort_by_key(|r| r.0);
         let mut bonds: Vec<Bond> = Vec::new();
-        for ((a, b), area) in shared {
+        for ((a, b), from, to) in runs {
+            let run = &areas[from as usize..to as usize];
             match bonds.last_mut() {
-                Some(last) if (last.a, last.b) == (a, b) => last.area += area,
-                _ => bonds.push(Bond { a, b, area }),
+                Some(last) if (last.a, last.b) == (a, b) => {
+                    for &area in run {
+                        last.area += area;
+                    }
+                }
+                _ => {
+                    // The first area as it is, then the others added in order (as
+                    // `0.0 + area` would not be for `-0.0`, a bond starts at its first).
+                    let mut area = run[0];
+                    for &x in &run[1..] {
+                        area += x;
+                    }
+                    bonds.push(Bond { a, b, area });
+                }
             }
         }
         let mut cells_touched = 0;
