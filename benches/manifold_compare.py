@@ -21,12 +21,13 @@ Modes:
       built; `prepare` is reported beside it) and manifold3d on the
       benchmark cases (see BENCH_MESHES and BENCH_CELLS), median of --runs runs,
       and writes the results as JSON. When the `fracture_timing` example is built
-      beside the CLI, the same cut in a warm process (median of 20, complex cached) is
-      timed too: manifold3d runs warm in this process, so that is the like-for-like
-      figure; and once more with `--prepared` (the mesh validated and analysed once,
-      outside the timing, by `PreparedMesh`: what an engine blasting a loaded object
-      pays per blast), and that with `--parallel` (`FractureOptions::parallel`: rayon's
-      threads, as manifold3d uses every core).
+      beside the CLI, the same cut in a warm process (median of 20 calls, complex
+      cached; the median of --runs such processes) is timed too: manifold3d runs warm
+      in this process, so that is the like-for-like figure; and once more with
+      `--prepared` (the mesh validated and analysed once, outside the timing, by
+      `PreparedMesh`: what an engine blasting a loaded object pays per blast), and that
+      with `--parallel` (`FractureOptions::parallel`: rayon's threads, as manifold3d
+      uses every core; the calling thread is one of the pool's).
 
 Cell planes: a plane with `neighbor = j >= 0` is taken as the perpendicular bisector
 of sites i and j (across the grain for wood: z dropped), which is what shardfall's
@@ -280,18 +281,28 @@ def bench(args):
                 warm_parallel = None
                 timing = find_timing(cli)
                 if timing:
-                    out = run([timing, path, str(cells)])
-                    found = re.search(r"median ([0-9.]+) ms", out)
-                    warm = float(found.group(1)) if found else None
-                    # The mesh prepared once (`PreparedMesh`), then cut the same way.
-                    out = run([timing, path, str(cells), "--prepared"])
-                    found = re.search(r"median ([0-9.]+) ms", out)
-                    warm_prepared = float(found.group(1)) if found else None
-                    # The same on rayon's threads (`FractureOptions::parallel`): manifold3d
-                    # uses every core too.
-                    out = run([timing, path, str(cells), "--prepared", "--parallel"])
-                    found = re.search(r"median ([0-9.]+) ms", out)
-                    warm_parallel = float(found.group(1)) if found else None
+                    # One process per mode and run (the modes interleaved, so each meets
+                    # the same machine), the median of the runs' medians: like
+                    # manifold3d's median of --runs below.
+                    modes = {
+                        "warm": [],
+                        # The mesh prepared once (`PreparedMesh`), then cut the same way.
+                        "--prepared": ["--prepared"],
+                        # The same on rayon's threads (`FractureOptions::parallel`):
+                        # manifold3d uses every core too.
+                        "--parallel": ["--prepared", "--parallel"],
+                    }
+                    medians = {mode: [] for mode in modes}
+                    for _ in range(args.runs):
+                        for mode, flags in modes.items():
+                            out = run([timing, path, str(cells), *flags])
+                            found = re.search(r"median ([0-9.]+) ms", out)
+                            if found:
+                                medians[mode].append(float(found.group(1)))
+                    pick = lambda m: statistics.median(medians[m]) if medians[m] else None
+                    warm = pick("warm")
+                    warm_prepared = pick("--prepared")
+                    warm_parallel = pick("--parallel")
                 pattern = json.loads(pattern_path.read_text())
                 theirs = []
                 cpu = []
