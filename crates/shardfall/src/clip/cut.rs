@@ -11,8 +11,8 @@ use super::crew::Crew;
 use super::FractureError;
 use super::FractureOptions;
 use crate::math::exact::{
-    f3, sign_det_pq1, sign_edge_point_f, sign_tri_point_f, sign_vertex, tri_point_barycentric_f,
-    Coord, IPlane,
+    f3, sign_det_pq1, sign_edge_point_approx, sign_edge_point_f, sign_tri_point_f, sign_vertex,
+    tri_point_barycentric_f, Coord, IPlane,
 };
 use crate::mesh::{Mesh, Topology};
 use crate::placement::Placement;
@@ -285,6 +285,9 @@ pub(crate) struct Cut<'a> {
     /// Per entry of `cell_f64`: `1 / |n|`, rounded down by a margin, to turn plane values
     /// into distances that are never overestimated.
     cell_inv_norm: Vec<f64>,
+    /// Per plane of the complex: the bound `err` of `cell_f64` (the same for both
+    /// orientations), for values computed from `cx.planes_f64`.
+    plane_err: Vec<f64>,
     cell_off: Vec<u32>,
     /// Taken out (a pointer move) while a triangle is clipped.
     scratch: Option<Box<ClipScratch>>,
@@ -447,6 +450,14 @@ impl<'a> Cut<'a> {
             .unwrap_or(0) as f64;
         let mut cell_f64 = Vec::new();
         let mut cell_inv_norm = Vec::new();
+        // The same bound per plane of the complex (see `plane_err`).
+        let plane_err: Vec<f64> = cx
+            .planes_f64
+            .iter()
+            .map(|&[a, b, c, d]| {
+                ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON
+            })
+            .collect();
         let mut cell_off = Vec::with_capacity(cx.cells.len());
         for cell in &cx.cells {
             cell_off.push(cell_f64.len() as u32);
@@ -507,6 +518,7 @@ impl<'a> Cut<'a> {
             reversed_dropped: 0,
             cell_f64,
             cell_inv_norm,
+            plane_err,
             cell_off,
             scratch: Some(scratch),
             spare,
@@ -1062,8 +1074,7 @@ impl<'a> Cut<'a> {
                 // A corner beyond the filter's bound has the sign of its `f64` value
                 // (already oriented out of the cell), and so has a point of a mesh edge
                 // whose two ends are beyond it on the same side (the exact value there is
-                // between the ends' exact values, both of that sign); anything else is
-                // decided exactly.
+                // between the ends' exact values, both of that sign).
                 let s = match pt {
                     PV::Corner(i) if v[i as usize].abs() > err => {
                         if v[i as usize] > 0.0 {
@@ -1082,12 +1093,36 @@ impl<'a> Cut<'a> {
                             -1
                         }
                     }
+                    // A point of a mesh edge whose ends this plane separates: from the
+                    // `f64` values of both planes at the ends when they decide (the
+                    // sign, like `v`, oriented out of the cell); anything else exactly.
                     _ => {
-                        let s = self.sign(ctx, pt, cp.plane)?;
-                        if cp.flip {
-                            -s
-                        } else {
-                            s
+                        let approx = match pt {
+                            PV::Edge { k: e, plane: p } => {
+                                let (i, j) = (e as usize, (e as usize + 1) % 3);
+                                let [pa, pb, pc, pd] = self.cx.planes_f64[p as usize];
+                                let at = |x: &[f64; 3]| pa * x[0] + pb * x[1] + pc * x[2] + pd;
+                                sign_edge_point_approx(
+                                    at(&ctx.xf[i]),
+                                    at(&ctx.xf[j]),
+                                    v[i],
+                                    v[j],
+                                    self.plane_err[p as usize],
+                                    err,
+                                )
+                            }
+                            _ => None,
+                        };
+                        match approx {
+                            Some(s) => s,
+                            None => {
+                                let s = self.sign(ctx, pt, cp.plane)?;
+                                if cp.flip {
+                                    -s
+                                } else {
+                                    s
+                                }
+                            }
                         }
                     }
                 };

@@ -187,6 +187,48 @@ pub(crate) fn sign_edge_point_f(
     s * den_sign
 }
 
+/// [`sign_edge_point`] from `f64` values alone, when they decide it: `pa, pb` are
+/// approximations of `P` at the edge's ends within `ep` of the exact values, `qa, qb` of
+/// `Q` within `eq`. `None` when an end is within its bound of `P` (the denominator's
+/// sign is not certain) or the numerator is within its error bound of zero; the exact
+/// predicate decides those.
+///
+/// The numerator `qa·pb − pa·qb` differs from the one of the approximations by at most
+/// `ep (|qa| + |qb| + eq) + eq (|pa| + |pb| + ep)` (each product moves by its factors'
+/// errors times the other factors, bounded from the approximations), and its `f64`
+/// evaluation errs by less than `2 ε (|qa pb| + |pa qb|)`; the sum, rounded up by a
+/// margin far above its own rounding, bounds the difference from the exact numerator.
+#[inline]
+pub(crate) fn sign_edge_point_approx(
+    pa: f64,
+    pb: f64,
+    qa: f64,
+    qb: f64,
+    ep: f64,
+    eq: f64,
+) -> Option<i8> {
+    let den_sign = if pa < -ep && pb > ep {
+        1
+    } else if pa > ep && pb < -ep {
+        -1
+    } else {
+        return None;
+    };
+    let (x, y) = (qa * pb, pa * qb);
+    let num = x - y;
+    let bound = (ep * (qa.abs() + qb.abs() + eq)
+        + eq * (pa.abs() + pb.abs() + ep)
+        + 2.0 * f64::EPSILON * (x.abs() + y.abs()))
+        * (1.0 + 1e-9);
+    if num > bound {
+        Some(den_sign)
+    } else if num < -bound {
+        Some(-den_sign)
+    } else {
+        None
+    }
+}
+
 #[inline]
 fn lex_sign_i128(a: i128, b: i128, c: i128) -> i8 {
     if a != 0 {
@@ -434,6 +476,39 @@ mod tests {
         assert_eq!(sign_plane_vertex(&a, &b, &c, &s0), Some(0));
         let v = plane_vertex_f64(&a, &b, &c).unwrap();
         assert_eq!(v, [2.0, 3.0, 5.0]);
+    }
+
+    proptest::proptest! {
+        /// Whenever the `f64` edge-point sign decides, it is the exact one: random
+        /// values, approximated within random bounds (at the bound itself too).
+        #[test]
+        fn edge_point_approx_agrees_with_exact(
+            pa in -(1i128 << 60)..(1i128 << 60),
+            pb in -(1i128 << 60)..(1i128 << 60),
+            qa in -(1i128 << 60)..(1i128 << 60),
+            qb in -(1i128 << 60)..(1i128 << 60),
+            small in proptest::bool::ANY,
+            e in 0.0f64..1e6,
+            w in proptest::array::uniform4(-1.0f64..=1.0),
+        ) {
+            // Small values too, where the bounds matter.
+            let (pa, pb, qa, qb) = if small {
+                (pa >> 40, pb >> 40, qa >> 40, qb >> 40)
+            } else {
+                (pa, pb, qa, qb)
+            };
+            proptest::prop_assume!((pa < 0) != (pb < 0) && pa != 0 && pb != 0);
+            let (ep, eq) = (e, e * 0.5);
+            let f = [to_f64(pa) + w[0] * ep, to_f64(pb) + w[1] * ep, to_f64(qa) + w[2] * eq, to_f64(qb) + w[3] * eq];
+            // The approximations are within the bounds of the exact values only up to
+            // their own rounding: widen the bounds given by that.
+            let slack = |v: i128| to_f64(v).abs() * f64::EPSILON;
+            let (ep2, eq2) = (ep + slack(pa).max(slack(pb)) * 2.0, eq + slack(qa).max(slack(qb)) * 2.0);
+            if let Some(s) = sign_edge_point_approx(f[0], f[1], f[2], f[3], ep2, eq2) {
+                let exact = sign_edge_point(pa, pb, qa, qb, &[1, 0, 0], &[0, 1, 0]);
+                proptest::prop_assert_eq!(s, exact);
+            }
+        }
     }
 
     #[test]
