@@ -24,6 +24,13 @@ pub struct FractureOptions {
     /// sequential order, so the output is the same, bit for bit. Default `false` (the
     /// calling thread only: engines that schedule their own threads keep control).
     /// Without the `parallel` feature (default on) this is ignored.
+    ///
+    /// For the length of a call the pool's other threads stay awake. Called from a
+    /// thread of the pool, the cut runs on it; called from outside, it is handed to a
+    /// pool thread and the caller waits, which costs a wake-up on each side. A program
+    /// that fractures from its main loop can make that thread one of the pool's with
+    /// rayon's `ThreadPoolBuilder::use_current_thread` (as the `fracture_timing` example
+    /// does).
     pub parallel: bool,
 }
 
