@@ -104,8 +104,8 @@ impl Cut<'_> {
             }
         }
         // (cell, comp) of every group with a surface triangle, ascending, and its range.
-        let mut touched: Vec<(u32, u32)> = Vec::new();
-        let mut ranges: Vec<(u32, u32)> = Vec::new();
+        let mut touched: Vec<(u32, u32)> = Vec::with_capacity(ncells * self.comps.min(4));
+        let mut ranges: Vec<(u32, u32)> = Vec::with_capacity(ncells * self.comps.min(4));
         if self.comps == 1 {
             // One component: a group per cell with a triangle.
             for c in 0..ncells {
@@ -164,7 +164,7 @@ impl Cut<'_> {
         let cap_tris = *cap_base.last().unwrap_or(&0) as usize;
         // Fragment of every cap triangle, per side, for the bonds.
         let mut owner = [vec![u32::MAX; cap_tris], vec![u32::MAX; cap_tris]];
-        let mut fragments = Vec::new();
+        let mut fragments = Vec::with_capacity(groups.len());
         let mut dust = 0usize;
         // Each group's cap sides (a range of `sides`, which is sorted by group).
         let mut group_sides = Vec::with_capacity(groups.len());
@@ -240,8 +240,8 @@ impl Cut<'_> {
         // Bond areas, summed per pair in cap-triangle order: the areas in that order, in
         // runs of one pair (a cap side is mostly one fragment's), the runs sorted stably by
         // pair and summed in turn.
-        let mut areas: Vec<f64> = Vec::new();
-        let mut runs: Vec<((u32, u32), u32, u32)> = Vec::new();
+        let mut areas: Vec<f64> = Vec::with_capacity(cap_tris);
+        let mut runs: Vec<((u32, u32), u32, u32)> = Vec::with_capacity(2 * caps.len());
         for (ci, cap) in caps.iter().enumerate() {
             for (ti, t) in cap.tris.iter().enumerate() {
                 let k = (cap_base[ci] as usize) + ti;
@@ -260,7 +260,7 @@ impl Cut<'_> {
             }
         }
         runs.sort_by_key(|r| r.0);
-        let mut bonds: Vec<Bond> = Vec::new();
+        let mut bonds: Vec<Bond> = Vec::with_capacity(runs.len());
         for ((a, b), from, to) in runs {
             let run = &areas[from as usize..to as usize];
             match bonds.last_mut() {

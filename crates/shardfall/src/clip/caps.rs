@@ -158,7 +158,12 @@ impl Cut<'_> {
         };
         let ctx = scratch.main.begin();
         // (face, comp) pairs, sorted and deduplicated below.
-        let mut needed: Vec<(u32, u32)> = Vec::new();
+        let mut needed: Vec<(u32, u32)> = Vec::with_capacity(
+            touched
+                .iter()
+                .map(|&(c, _)| self.cx.cells[c as usize].faces.len())
+                .sum(),
+        );
         for &(c, k) in touched {
             for &f in &self.cx.cells[c as usize].faces {
                 needed.push((f, k));
@@ -278,10 +283,11 @@ impl Cut<'_> {
         let done: Vec<Result<Vec<CapOutcome>, FractureError>> =
             self.crew.map(runs, |member, run| {
                 let mut ctx = spare[member].lock().unwrap_or_else(|e| e.into_inner());
-                needed[run]
-                    .iter()
-                    .map(|&(f, k)| self.cap(data, &mut ctx, f, k))
-                    .collect()
+                let mut out = Vec::with_capacity(run.len());
+                for &(f, k) in &needed[run] {
+                    out.push(self.cap(data, &mut ctx, f, k)?);
+                }
+                Ok(out)
             });
         let mut outcomes = Vec::with_capacity(needed.len());
         for run in done {

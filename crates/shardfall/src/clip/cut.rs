@@ -448,9 +448,9 @@ impl<'a> Cut<'a> {
             .map(|c| c.unsigned_abs())
             .max()
             .unwrap_or(0) as f64;
-        let mut cell_f64 = Vec::new();
-        let mut cell_inv_norm = Vec::new();
-        // The same bound per plane of the complex (see `plane_err`).
+        // 16 ε of the largest term sum, per plane of the complex: twice the per-point bound
+        // the exact fallback is otherwise guarded by (evaluation of four terms errs by
+        // < 3 ε of it).
         let plane_err: Vec<f64> = cx
             .planes_f64
             .iter()
@@ -458,15 +458,16 @@ impl<'a> Cut<'a> {
                 ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON
             })
             .collect();
+        let entries = cx.cells.iter().map(|c| c.planes.len()).sum();
+        let mut cell_f64 = Vec::with_capacity(entries);
+        let mut cell_inv_norm = Vec::with_capacity(entries);
         let mut cell_off = Vec::with_capacity(cx.cells.len());
         for cell in &cx.cells {
             cell_off.push(cell_f64.len() as u32);
             for cp in &cell.planes {
                 let [a, b, c, d] = cx.planes_f64[cp.plane as usize];
                 let s = if cp.flip { -1.0 } else { 1.0 };
-                // 16 ε of the largest term sum: twice the per-point bound the exact fallback
-                // is otherwise guarded by (evaluation of four terms errs by < 3 ε of it).
-                let err = ((a.abs() + b.abs() + c.abs()) * reach + d.abs()) * 16.0 * f64::EPSILON;
+                let err = plane_err[cp.plane as usize];
                 let norm = (a * a + b * b + c * c).sqrt();
                 cell_f64.push([s * a, s * b, s * c, s * d, err, norm * GROW]);
                 cell_inv_norm.push(SHRINK / (a * a + b * b + c * c).sqrt());
@@ -675,7 +676,8 @@ impl<'a> Cut<'a> {
             .map(jobs, |_, (sink, run)| this.triangles(sink, run));
         // Every run's error (the first in run order) before anything is merged.
         results.into_iter().collect::<Result<Vec<()>, _>>()?;
-        let mut remap = Vec::new();
+        let mut remap =
+            Vec::with_capacity(workers.iter().map(|w| w.pool.pos.len()).max().unwrap_or(0));
         for w in &mut workers {
             merge(out, w, base, &mut remap);
         }
