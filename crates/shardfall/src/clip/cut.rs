@@ -70,8 +70,6 @@ pub(crate) enum Key {
     /// rather than the triangle, so coincident triangles (a face and its reverse, as in
     /// double-sided walls) share the point bit for bit.
     Tri([u32; 3], u32),
-    /// A complex vertex.
-    Corner(u32),
 }
 
 /// Canonical vertices and their world positions.
@@ -293,6 +291,8 @@ pub(crate) struct Cut<'a> {
     scratch: Option<Box<ClipScratch>>,
     /// The parallel cut's worker sinks, kept for the next call.
     spare: Vec<Sink>,
+    /// Per complex vertex: its pool vertex once a cap needs it, else `u32::MAX`.
+    corner_ids: Vec<u32>,
     /// `SHARDFALL_PROFILE` is set: stage times go to stderr.
     pub profile: bool,
 }
@@ -340,6 +340,7 @@ pub(crate) struct Buffers {
     scratch: Box<ClipScratch>,
     /// The parallel cut's worker sinks.
     spare: Vec<Sink>,
+    corner_ids: Vec<u32>,
 }
 
 /// Buffers reused across triangles.
@@ -490,7 +491,10 @@ impl<'a> Cut<'a> {
             mut crossings,
             scratch,
             spare,
+            mut corner_ids,
         } = std::mem::take(buffers);
+        corner_ids.clear();
+        corner_ids.resize(cx.vertices.len(), u32::MAX);
         surf.clear();
         surf_attrs.clear();
         segs.clear();
@@ -523,6 +527,7 @@ impl<'a> Cut<'a> {
             cell_off,
             scratch: Some(scratch),
             spare,
+            corner_ids,
             profile: std::env::var_os("SHARDFALL_PROFILE").is_some(),
         })
     }
@@ -540,6 +545,7 @@ impl<'a> Cut<'a> {
             crossings: std::mem::take(&mut self.crossings),
             scratch: self.scratch.take().unwrap_or_default(),
             spare: std::mem::take(&mut self.spare),
+            corner_ids: std::mem::take(&mut self.corner_ids),
         };
     }
 
@@ -1403,20 +1409,28 @@ impl<'a> Cut<'a> {
 
     /// The pool vertex of complex vertex `v`, made by [`Cut::corner_vertex`] before.
     pub(crate) fn corner_id(&self, v: u32) -> Result<u32, FractureError> {
-        self.pool.get(Key::Corner(v)).ok_or_else(|| {
-            FractureError::Internal("a cap corner was not made a pool vertex".into())
-        })
+        match self.corner_ids.get(v as usize) {
+            Some(&id) if id != u32::MAX => Ok(id),
+            _ => Err(FractureError::Internal(
+                "a cap corner was not made a pool vertex".into(),
+            )),
+        }
     }
 
     /// The world position of a complex vertex, through the pool.
     pub fn corner_vertex(&mut self, v: u32) -> u32 {
-        if let Some(id) = self.pool.get(Key::Corner(v)) {
+        let id = self.corner_ids[v as usize];
+        if id != u32::MAX {
             return id;
         }
         let g = self.cx.vertices[v as usize].pos;
         let p = DVec3::new(g[0] / GRID, g[1] / GRID, g[2] / GRID);
         let w = self.placement.to_world(p);
-        self.pool.insert(Key::Corner(v), w)
+        // The cut's own pool (numbered from 0): a corner is only looked up here.
+        let id = self.pool.pos.len() as u32;
+        self.pool.pos.push(w);
+        self.corner_ids[v as usize] = id;
+        id
     }
 }
 
