@@ -186,3 +186,74 @@ mod board {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{awake, Crew};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+    /// Results come back in item order, whoever ran them, and no two items run at once
+    /// under one member number (the per-thread scratch relies on it).
+    #[test]
+    fn map_keeps_item_order_and_members_apart() {
+        for parallel in [false, true] {
+            let out = awake(parallel, |crew: &Crew| {
+                let members = crew.members();
+                let busy: Vec<AtomicBool> = (0..members).map(|_| AtomicBool::new(false)).collect();
+                let clashes = AtomicUsize::new(0);
+                let items: Vec<u64> = (0..500).collect();
+                let out = crew.map(items, |member, i| {
+                    assert!(member < members, "member {member} of {members}");
+                    if busy[member].swap(true, Ordering::AcqRel) {
+                        clashes.fetch_add(1, Ordering::Relaxed);
+                    }
+                    // A little work, so the helpers take some items.
+                    let mut x = i;
+                    for _ in 0..2000 {
+                        x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    }
+                    busy[member].store(false, Ordering::Release);
+                    (i, x)
+                });
+                assert_eq!(clashes.load(Ordering::Relaxed), 0);
+                out
+            });
+            assert_eq!(out.len(), 500);
+            for (k, &(i, _)) in out.iter().enumerate() {
+                assert_eq!(i, k as u64);
+            }
+        }
+    }
+
+    /// A panic in an item reaches the caller once the other items are done, and does not
+    /// leave the wait for them hanging.
+    #[test]
+    fn a_panicking_item_is_raised_on_the_caller() {
+        for parallel in [false, true] {
+            let done = AtomicUsize::new(0);
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                awake(parallel, |crew: &Crew| {
+                    crew.map((0..64).collect::<Vec<u32>>(), |_, i| {
+                        if i == 17 {
+                            panic!("item 17");
+                        }
+                        done.fetch_add(1, Ordering::Relaxed);
+                        i
+                    })
+                })
+            }));
+            assert!(result.is_err(), "parallel {parallel}: the panic was lost");
+            // Sequentially the items after the panic are never reached.
+            if parallel {
+                assert!(done.load(Ordering::Relaxed) >= 1);
+            }
+        }
+    }
+
+    #[test]
+    fn the_solo_crew_runs_everything_as_member_zero() {
+        let out = Crew::SOLO.map(vec![3, 1, 2], |member, x| (member, x * 10));
+        assert_eq!(out, vec![(0, 30), (0, 10), (0, 20)]);
+        assert_eq!(Crew::SOLO.members(), 1);
+    }
+}
