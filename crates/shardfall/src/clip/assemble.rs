@@ -262,21 +262,13 @@ impl Cut<'_> {
         runs.sort_by_key(|r| r.0);
         let mut bonds: Vec<Bond> = Vec::with_capacity(runs.len());
         for ((a, b), from, to) in runs {
-            let run = &areas[from as usize..to as usize];
-            match bonds.last_mut() {
-                Some(last) if (last.a, last.b) == (a, b) => {
-                    for &area in run {
-                        last.area += area;
-                    }
-                }
-                _ => {
-                    // The first area as it is, then the others added in order (as
-                    // `0.0 + area` would not be for `-0.0`, a bond starts at its first).
-                    let mut area = run[0];
-                    for &x in &run[1..] {
-                        area += x;
-                    }
-                    bonds.push(Bond { a, b, area });
+            if !matches!(bonds.last(), Some(last) if (last.a, last.b) == (a, b)) {
+                bonds.push(Bond { a, b, area: 0.0 });
+            }
+            // Areas are never negative, so `0.0 + first` is the first area's bits.
+            if let Some(last) = bonds.last_mut() {
+                for &area in &areas[from as usize..to as usize] {
+                    last.area += area;
                 }
             }
         }
