@@ -104,7 +104,7 @@ pub(crate) struct Complex {
     pub faces: Vec<CFace>,
     pub edges: Vec<CEdge>,
     /// Edges on the line through two planes, for each pair of planes of a line.
-    pub lines: HashMap<(u32, u32), Vec<u32>>,
+    pub lines: super::cut::FxMap<(u32, u32), Vec<u32>>,
     /// For each vertex, the edge leading one step closer to the box (and the next vertex).
     pub to_box: Vec<Option<(u32, u32)>>,
     /// The fingerprint of the pattern it was built from.
@@ -596,7 +596,7 @@ impl Complex {
             vertices: Vec::new(),
             faces: Vec::new(),
             edges: Vec::new(),
-            lines: HashMap::new(),
+            lines: Default::default(),
             to_box: Vec::new(),
             fingerprint: fingerprint(pattern),
         };

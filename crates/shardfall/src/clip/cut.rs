@@ -363,8 +363,8 @@ struct ClipScratch {
     /// stamp it holds.
     plane_slot: Vec<[u32; 2]>,
     serial: u32,
-    tri_points: Vec<(u32, u32)>,
-    edge_points: Vec<(u8, u32, u32)>,
+    tri_points: Vec<(u32, u32, u32, u32, Attr)>,
+    edge_points: Vec<(u8, u32, u32, Attr)>,
 }
 
 /// A plane's exact values at a triangle's three corners, and the same as `f64` (by
@@ -390,12 +390,15 @@ struct TriCtx {
     /// `[stamp, index into vals]` per plane (see [`ClipScratch::plane_slot`]).
     plane_slot: Vec<[u32; 2]>,
     stamp: u32,
-    /// Triangle × complex edge points this triangle has made, `(edge, pool id)`.
-    tri_points: Vec<(u32, u32)>,
-    /// Triangle edge × plane points this triangle has used, `(edge, plane, pool id)`
-    /// (each is on the polygons of both cells the plane divides: the second finds it
-    /// here rather than through the pool's map).
-    edge_points: Vec<(u8, u32, u32)>,
+    /// Triangle × complex edge points this triangle has used, `(p, q, edge, pool id,
+    /// attr)` for the point on planes `p < q` (the triangle's plane meets their line
+    /// once, so the pair names the point in one cell; the edge's other cells name it by
+    /// other pairs of its three planes and find it by the edge).
+    tri_points: Vec<(u32, u32, u32, u32, Attr)>,
+    /// Triangle edge × plane points this triangle has used, `(edge, plane, pool id,
+    /// attr)` (each is on the polygons of both cells the plane divides: the second finds
+    /// it here rather than through the pool's map).
+    edge_points: Vec<(u8, u32, u32, Attr)>,
 }
 
 impl TriCtx {
@@ -1148,7 +1151,7 @@ impl<'a> Cut<'a> {
             npv.clear();
             nsup.clear();
             for i in 0..n {
-                let j = (i + 1) % n;
+                let j = if i + 1 == n { 0 } else { i + 1 };
                 let x = || match sup[i] {
                     Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
                     Sup::Plane(p, _) => PV::Tri {
@@ -1184,7 +1187,7 @@ impl<'a> Cut<'a> {
                 let mut i = 0;
                 while i < pv.len() {
                     if sup[i] == Sup::Plane(plane, k as u32) {
-                        let j = (i + 1) % pv.len();
+                        let j = if i + 1 == pv.len() { 0 } else { i + 1 };
                         let (a, b) = (pv[i], pv[j]);
                         if !on_plane(a, r) && !on_plane(b, r) {
                             let (sa, sb) = (self.sign(ctx, a, r)?, self.sign(ctx, b, r)?);
@@ -1262,7 +1265,7 @@ impl<'a> Cut<'a> {
             let face = if pf.faces.len() == 1 {
                 pf.faces[0].0
             } else {
-                let j = (i + 1) % pv.len();
+                let j = if i + 1 == pv.len() { 0 } else { i + 1 };
                 let mut signs = Vec::with_capacity(pf.splits.len());
                 for &r in &pf.splits {
                     let v = if on_plane(pv[i], r) { pv[j] } else { pv[i] };
@@ -1278,7 +1281,7 @@ impl<'a> Cut<'a> {
                 }
             };
             if self.cx.faces[face as usize].front == c {
-                let j = (i + 1) % pv.len();
+                let j = if i + 1 == pv.len() { 0 } else { i + 1 };
                 out.segs.push((
                     face,
                     Seg {
@@ -1308,21 +1311,21 @@ impl<'a> Cut<'a> {
         match v {
             PV::Corner(i) => Ok((ctx.w[i as usize], Attr::Orig(orig[i as usize]))),
             PV::Edge { k, plane } => {
+                if let Some(&(_, _, id, attr)) = ctx
+                    .edge_points
+                    .iter()
+                    .find(|&&(e, p, _, _)| e == k && p == plane)
+                {
+                    return Ok((id, attr));
+                }
                 let (i, j) = (k as usize, (k as usize + 1) % 3);
                 let pf = ctx.vals(cx, plane).f;
                 let t_local = pf[i] / (pf[i] - pf[j]);
                 let attr = Attr::Lerp(orig[i], orig[j], t_local.clamp(0.0, 1.0) as f32);
-                if let Some(&(_, _, id)) = ctx
-                    .edge_points
-                    .iter()
-                    .find(|&&(e, p, _)| e == k && p == plane)
-                {
-                    return Ok((id, attr));
-                }
                 let (a, b) = (ctx.w[i], ctx.w[j]);
                 let key = Key::Edge(a.min(b), a.max(b), plane);
                 if let Some(id) = out.pool.get(key) {
-                    ctx.edge_points.push((k, plane, id));
+                    ctx.edge_points.push((k, plane, id, attr));
                     return Ok((id, attr));
                 }
                 let (lo, hi, plo, phi) = if a < b {
@@ -1336,15 +1339,23 @@ impl<'a> Cut<'a> {
                     self.topo.welded_positions[hi as usize],
                 );
                 let id = out.pool.insert(key, pa + (pb - pa) * t);
-                ctx.edge_points.push((k, plane, id));
+                ctx.edge_points.push((k, plane, id, attr));
                 Ok((id, attr))
             }
             PV::Tri { p, q } => {
+                if let Some(&(_, _, _, id, attr)) = ctx
+                    .tri_points
+                    .iter()
+                    .find(|&&(a, b, _, _, _)| a == p && b == q)
+                {
+                    return Ok((id, attr));
+                }
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
                 let edge = self.find_edge(ctx, p, q)?;
                 let bary = tri_point_barycentric_f(pv.f, qv.f);
                 let attr = Attr::Bary(orig, bary.map(|w| w as f32));
-                if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
+                if let Some(&(_, _, _, id, _)) = ctx.tri_points.iter().find(|t| t.2 == edge) {
+                    ctx.tri_points.push((p, q, edge, id, attr));
                     return Ok((id, attr));
                 }
                 // The position from the corners in ascending welded order, so every
@@ -1362,7 +1373,7 @@ impl<'a> Cut<'a> {
                         out.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
                     }
                 };
-                ctx.tri_points.push((edge, id));
+                ctx.tri_points.push((p, q, edge, id, attr));
                 // Which way the surface crosses the edge a→b: n_t·(n_P × n_Q) has the sign of
                 // det(P, Q, 1); the edge runs along ±(n_P × n_Q).
                 let den = sign_det_pq1(&pv.v, &qv.v);
