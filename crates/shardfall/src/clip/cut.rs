@@ -1022,8 +1022,8 @@ impl<'a> Cut<'a> {
         let mut inside = std::mem::take(&mut sc.inside);
         pv.clear();
         sup.clear();
-        pv.extend([PV::Corner(0), PV::Corner(1), PV::Corner(2)]);
-        sup.extend([Sup::Edge(0), Sup::Edge(1), Sup::Edge(2)]);
+        pv.extend_from_slice(&[PV::Corner(0), PV::Corner(1), PV::Corner(2)]);
+        sup.extend_from_slice(&[Sup::Edge(0), Sup::Edge(1), Sup::Edge(2)]);
         let result = self.clip_into(ctx, c, &mut pv, &mut sup, &mut npv, &mut nsup, &mut inside);
         sc.pv = pv;
         sc.sup = sup;
