@@ -363,7 +363,7 @@ struct ClipScratch {
     /// stamp it holds.
     plane_slot: Vec<[u32; 2]>,
     serial: u32,
-    tri_points: Vec<(u32, u32, u32, u32, Attr)>,
+    tri_points: Vec<(u32, u32)>,
     edge_points: Vec<(u8, u32, u32, Attr)>,
 }
 
@@ -390,11 +390,10 @@ struct TriCtx {
     /// `[stamp, index into vals]` per plane (see [`ClipScratch::plane_slot`]).
     plane_slot: Vec<[u32; 2]>,
     stamp: u32,
-    /// Triangle × complex edge points this triangle has used, `(p, q, edge, pool id,
-    /// attr)` for the point on planes `p < q` (the triangle's plane meets their line
-    /// once, so the pair names the point in one cell; the edge's other cells name it by
-    /// other pairs of its three planes and find it by the edge).
-    tri_points: Vec<(u32, u32, u32, u32, Attr)>,
+    /// Triangle × complex edge points this triangle has made, `(edge, pool id)` (each
+    /// cell around the edge names the point by its own pair of the edge's planes, so
+    /// the edge is the key).
+    tri_points: Vec<(u32, u32)>,
     /// Triangle edge × plane points this triangle has used, `(edge, plane, pool id,
     /// attr)` (each is on the polygons of both cells the plane divides: the second finds
     /// it here rather than through the pool's map).
@@ -1343,19 +1342,11 @@ impl<'a> Cut<'a> {
                 Ok((id, attr))
             }
             PV::Tri { p, q } => {
-                if let Some(&(_, _, _, id, attr)) = ctx
-                    .tri_points
-                    .iter()
-                    .find(|&&(a, b, _, _, _)| a == p && b == q)
-                {
-                    return Ok((id, attr));
-                }
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
                 let edge = self.find_edge(ctx, p, q)?;
                 let bary = tri_point_barycentric_f(pv.f, qv.f);
                 let attr = Attr::Bary(orig, bary.map(|w| w as f32));
-                if let Some(&(_, _, _, id, _)) = ctx.tri_points.iter().find(|t| t.2 == edge) {
-                    ctx.tri_points.push((p, q, edge, id, attr));
+                if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
                     return Ok((id, attr));
                 }
                 // The position from the corners in ascending welded order, so every
@@ -1373,7 +1364,7 @@ impl<'a> Cut<'a> {
                         out.pool.insert(key, a * b[0] + bb * b[1] + c * b[2])
                     }
                 };
-                ctx.tri_points.push((p, q, edge, id, attr));
+                ctx.tri_points.push((edge, id));
                 // Which way the surface crosses the edge a→b: n_t·(n_P × n_Q) has the sign of
                 // det(P, Q, 1); the edge runs along ±(n_P × n_Q).
                 let den = sign_det_pq1(&pv.v, &qv.v);
