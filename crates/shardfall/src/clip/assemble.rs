@@ -576,6 +576,8 @@ impl Cut<'_> {
         let src = self.mesh;
         let stamp = g.stamp;
         let attrs = self.surf_attrs[t.attr as usize];
+        // The source triangle's corners, which `Attr::Bary` weighs.
+        let corners = src.indices[t.source as usize];
         let mut tri = [0u32; 3];
         for k in 0..3 {
             let pool = t.v[k];
@@ -588,8 +590,8 @@ impl Cut<'_> {
                 tri[k] = if seen == stamp {
                     idx
                 } else {
-                    let normal = g.has_normals.then(|| interp_normal(src, attr));
-                    let uv = interp_uv(src, attr);
+                    let normal = g.has_normals.then(|| interp_normal(src, attr, corners));
+                    let uv = interp_uv(src, attr, corners);
                     let id = g.vertex(sc, pool, self.pool.pos[pool as usize], normal, uv);
                     orig_ids[o] = [stamp, id];
                     id
@@ -603,7 +605,10 @@ impl Cut<'_> {
                 _ => (2u64 << 62) | u64::from(t.source),
             };
             tri[k] = g.variant_vertex(sc, &self.pool.pos, pool, variant, |_| {
-                (interp_normal(src, attr), interp_uv(src, attr))
+                (
+                    interp_normal(src, attr, corners),
+                    interp_uv(src, attr, corners),
+                )
             });
         }
         tri
@@ -947,28 +952,33 @@ impl Scratch {
     }
 }
 
-fn interp_normal(mesh: &Mesh, attr: Attr) -> Vec3 {
+/// The normal at a surface vertex: `corners` are its source triangle's (for
+/// [`Attr::Bary`]).
+fn interp_normal(mesh: &Mesh, attr: Attr, corners: [u32; 3]) -> Vec3 {
     let Some(n) = &mesh.normals else {
         return Vec3::Y;
     };
     let v = match attr {
         Attr::Orig(o) => n[o as usize],
         Attr::Lerp(a, b, t) => n[a as usize].lerp(n[b as usize], t),
-        Attr::Bary(c, w) => {
+        Attr::Bary(w) => {
+            let c = corners;
             n[c[0] as usize] * w[0] + n[c[1] as usize] * w[1] + n[c[2] as usize] * w[2]
         }
     };
     v.normalize_or(Vec3::Y)
 }
 
-fn interp_uv(mesh: &Mesh, attr: Attr) -> Vec2 {
+/// The UV at a surface vertex (see [`interp_normal`]).
+fn interp_uv(mesh: &Mesh, attr: Attr, corners: [u32; 3]) -> Vec2 {
     let Some(u) = &mesh.uvs else {
         return Vec2::ZERO;
     };
     match attr {
         Attr::Orig(o) => u[o as usize],
         Attr::Lerp(a, b, t) => u[a as usize].lerp(u[b as usize], t),
-        Attr::Bary(c, w) => {
+        Attr::Bary(w) => {
+            let c = corners;
             u[c[0] as usize] * w[0] + u[c[1] as usize] * w[1] + u[c[2] as usize] * w[2]
         }
     }

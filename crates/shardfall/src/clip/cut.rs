@@ -142,14 +142,16 @@ impl Pool {
     }
 }
 
-/// Where a surface vertex takes its normal and UV from (indices into the input mesh).
-/// The weights are kept as the `f32` the attributes are interpolated in (rounded once,
-/// where they are made), which keeps a clipped piece's three at 84 bytes, not 120.
+/// Where a surface vertex takes its normal and UV from (indices into the input mesh):
+/// a corner, a point of an edge, or a point inside the piece's source triangle (whose
+/// corners the piece's [`SurfTri::source`] names, so they are not repeated here). The
+/// weights are kept as the `f32` the attributes are interpolated in (rounded once, where
+/// they are made), which keeps a clipped piece's three at 48 bytes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Attr {
     Orig(u32),
     Lerp(u32, u32, f32),
-    Bary([u32; 3], [f32; 3]),
+    Bary([f32; 3]),
 }
 
 /// A piece of a clipped triangle of the original surface, inside one cell (triangles
@@ -1345,7 +1347,7 @@ impl<'a> Cut<'a> {
                 let (pv, qv) = (ctx.vals(cx, p), ctx.vals(cx, q));
                 let edge = self.find_edge(ctx, p, q)?;
                 let bary = tri_point_barycentric_f(pv.f, qv.f);
-                let attr = Attr::Bary(orig, bary.map(|w| w as f32));
+                let attr = Attr::Bary(bary.map(|w| w as f32));
                 if let Some(&(_, id)) = ctx.tri_points.iter().find(|(e, _)| *e == edge) {
                     return Ok((id, attr));
                 }
