@@ -962,8 +962,8 @@ fn interp_normal(mesh: &Mesh, attr: Attr, corners: [u32; 3]) -> Vec3 {
         Attr::Orig(o) => n[o as usize],
         Attr::Lerp(a, b, t) => n[a as usize].lerp(n[b as usize], t),
         Attr::Bary(w) => {
-            let c = corners;
-            n[c[0] as usize] * w[0] + n[c[1] as usize] * w[1] + n[c[2] as usize] * w[2]
+            let [a, b, c] = corners.map(|k| n[k as usize]);
+            a * w[0] + b * w[1] + c * w[2]
         }
     };
     v.normalize_or(Vec3::Y)
@@ -978,8 +978,8 @@ fn interp_uv(mesh: &Mesh, attr: Attr, corners: [u32; 3]) -> Vec2 {
         Attr::Orig(o) => u[o as usize],
         Attr::Lerp(a, b, t) => u[a as usize].lerp(u[b as usize], t),
         Attr::Bary(w) => {
-            let c = corners;
-            u[c[0] as usize] * w[0] + u[c[1] as usize] * w[1] + u[c[2] as usize] * w[2]
+            let [a, b, c] = corners.map(|k| u[k as usize]);
+            a * w[0] + b * w[1] + c * w[2]
         }
     }
 }

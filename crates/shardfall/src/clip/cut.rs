@@ -1152,7 +1152,7 @@ impl<'a> Cut<'a> {
             npv.clear();
             nsup.clear();
             for i in 0..n {
-                let j = if i + 1 == n { 0 } else { i + 1 };
+                let j = next_corner(i, n);
                 let x = || match sup[i] {
                     Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
                     Sup::Plane(p, _) => PV::Tri {
@@ -1188,7 +1188,7 @@ impl<'a> Cut<'a> {
                 let mut i = 0;
                 while i < pv.len() {
                     if sup[i] == Sup::Plane(plane, k as u32) {
-                        let j = if i + 1 == pv.len() { 0 } else { i + 1 };
+                        let j = next_corner(i, pv.len());
                         let (a, b) = (pv[i], pv[j]);
                         if !on_plane(a, r) && !on_plane(b, r) {
                             let (sa, sb) = (self.sign(ctx, a, r)?, self.sign(ctx, b, r)?);
@@ -1266,7 +1266,7 @@ impl<'a> Cut<'a> {
             let face = if pf.faces.len() == 1 {
                 pf.faces[0].0
             } else {
-                let j = if i + 1 == pv.len() { 0 } else { i + 1 };
+                let j = next_corner(i, pv.len());
                 let mut signs = Vec::with_capacity(pf.splits.len());
                 for &r in &pf.splits {
                     let v = if on_plane(pv[i], r) { pv[j] } else { pv[i] };
@@ -1282,7 +1282,7 @@ impl<'a> Cut<'a> {
                 }
             };
             if self.cx.faces[face as usize].front == c {
-                let j = if i + 1 == pv.len() { 0 } else { i + 1 };
+                let j = next_corner(i, pv.len());
                 out.segs.push((
                     face,
                     Seg {
@@ -1507,6 +1507,16 @@ fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
     out.clipped += w.clipped;
 }
 
+/// The index after `i` around a polygon of `n` corners (a compare, not a division).
+#[inline(always)]
+fn next_corner(i: usize, n: usize) -> usize {
+    if i + 1 == n {
+        0
+    } else {
+        i + 1
+    }
+}
+
 fn on_plane(v: PV, r: u32) -> bool {
     matches!(v, PV::Tri { p, q } if p == r || q == r)
 }
@@ -1538,8 +1548,7 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
         // Corner `k` with its neighbours (no division for the wrap-around).
         let ear = |k: usize| {
             let prev = if k == 0 { m - 1 } else { k - 1 };
-            let next = if k + 1 == m { 0 } else { k + 1 };
-            (idx[prev], idx[k], idx[next])
+            (idx[prev], idx[k], idx[next_corner(k, m)])
         };
         for k in 0..m {
             let (a, b, c) = ear(k);
