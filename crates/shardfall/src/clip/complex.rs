@@ -48,6 +48,8 @@ pub(crate) struct CellInfo {
     pub plane_faces: Vec<PlaneFaces>,
     pub faces: Vec<u32>,
     pub vertices: Vec<u32>,
+    /// Some entry of `plane_faces` has split planes (a wood column's side).
+    pub has_splits: bool,
     pub bounded: bool,
     /// Bounds in grid units (f64).
     pub lo: [f64; 3],
@@ -995,6 +997,7 @@ impl Complex {
                         .collect();
                     signed.push((f, signs));
                 }
+                self.cells[c].has_splits |= !splits.is_empty();
                 let pf = &mut self.cells[c].plane_faces[k];
                 pf.faces = signed;
                 pf.splits = splits;

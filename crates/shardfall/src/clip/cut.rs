@@ -1179,6 +1179,9 @@ impl<'a> Cut<'a> {
             return Ok(false);
         }
         // Split edges on faces that neighbouring cells divide (wood columns).
+        if !cell.has_splits {
+            return Ok(true);
+        }
         for (k, pf) in cell.plane_faces.iter().enumerate() {
             if pf.splits.is_empty() {
                 continue;
