@@ -69,9 +69,28 @@ BENCH_SEED = 7
 
 def load_mesh(path):
     """Vertices (float64, welded by exact value) and triangles of a closed mesh file."""
-    loaded = trimesh.load(str(path), process=False, force="mesh")
-    verts = np.ascontiguousarray(loaded.vertices, dtype=np.float64)
-    faces = np.ascontiguousarray(loaded.faces, dtype=np.int64)
+    loaded = trimesh.load(str(path), process=False)
+    if isinstance(loaded, trimesh.Scene):
+        # Every mesh node with its world transform, read without copying the meshes
+        # (trimesh's own flattening copies their materials, which needs Pillow for
+        # textured files; the oracle needs the geometry only).
+        parts, offset = [], 0
+        for node in loaded.graph.nodes_geometry:
+            transform, name = loaded.graph[node]
+            geometry = loaded.geometry[name]
+            if not isinstance(geometry, trimesh.Trimesh):
+                continue
+            v = trimesh.transformations.transform_points(geometry.vertices, transform)
+            parts.append((v, np.asarray(geometry.faces, dtype=np.int64) + offset))
+            offset += len(v)
+        if not parts:
+            raise SystemExit(f"{path}: no triangle mesh found")
+        verts = np.concatenate([v for v, _ in parts])
+        faces = np.concatenate([f for _, f in parts])
+    else:
+        verts, faces = loaded.vertices, loaded.faces
+    verts = np.ascontiguousarray(verts, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
     # Weld by exact position (files split vertices at UV and normal seams).
     welded, inverse = np.unique(verts + 0.0, axis=0, return_inverse=True)
     faces = inverse.reshape(-1)[faces]

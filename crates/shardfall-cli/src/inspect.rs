@@ -131,11 +131,14 @@ fn print_text(doc: &Value) {
             println!("    cell:      {cell}");
         }
         if node["closed"] == true {
-            println!("    closed:    yes");
-            println!(
-                "    volume:    {}",
-                node["volume"].as_f64().unwrap_or(f64::NAN)
-            );
+            let volume = node["volume"].as_f64().unwrap_or(f64::NAN);
+            if volume < 0.0 {
+                // `fracture` reverses such a component first (repair's orientation).
+                println!("    closed:    yes, inside out (negative volume)");
+            } else {
+                println!("    closed:    yes");
+            }
+            println!("    volume:    {volume}");
         } else {
             println!(
                 "    closed:    no ({} boundary, {} non-manifold, {} inconsistent edges)",

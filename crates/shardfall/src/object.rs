@@ -540,18 +540,22 @@ impl Run<'_> {
             }
         }
         // 1. Direct. When repair follows a refusal, the refusal's edge report is not
-        // needed.
+        // needed. Input of negative volume (wound inside out) would give negative
+        // fragments: it goes straight to repair, which reverses it.
+        let inside_out = self.options.repair && mesh.signed_volume() < 0.0;
         let t = Instant::now();
         self.fracturer.quiet_not_closed = self.options.repair;
-        let direct =
+        let direct = (!inside_out).then(|| {
             self.fracturer
-                .fracture(mesh, self.pattern, self.placement, &self.options.fracture);
+                .fracture(mesh, self.pattern, self.placement, &self.options.fracture)
+        });
         self.fracturer.quiet_not_closed = false;
         // The refusal's weld of this mesh, for the repair below.
         let open = self.fracturer.refused.take();
         self.timings.fracture += ms(t);
         match direct {
-            Ok(set) => {
+            None => {}
+            Some(Ok(set)) => {
                 let t = Instant::now();
                 let ok = self.fracturer.last_stats().cap_failures == 0
                     && set.fragments.iter().all(is_sound);
@@ -562,14 +566,14 @@ impl Run<'_> {
                     return Ok(set);
                 }
             }
-            Err(e @ FractureError::NotClosed { .. }) if !self.options.repair => {
+            Some(Err(e @ FractureError::NotClosed { .. })) if !self.options.repair => {
                 return Err(ObjectError::NotClosed {
                     object: object.to_string(),
                     source: e,
                 });
             }
-            Err(FractureError::NotClosed { .. }) => {}
-            Err(e) => {
+            Some(Err(FractureError::NotClosed { .. })) => {}
+            Some(Err(e)) => {
                 return Err(ObjectError::Fracture {
                     object: object.to_string(),
                     source: e,

@@ -107,6 +107,26 @@ fn closed_input_gives_the_core_fracture_bit_for_bit() {
     }
 }
 
+/// A closed mesh wound inside out (negative volume) is reversed by repair and fractured
+/// as the solid it bounds, not taken for an open surface.
+#[test]
+fn closed_input_inside_out_is_reversed_and_fractured_whole() {
+    for mesh in [fixtures::icosphere(3), fixtures::torus(0.3, 1.0, 24, 12)] {
+        let volume = mesh.signed_volume();
+        let mut inverted = mesh.clone();
+        inverted.indices.iter_mut().for_each(|t| t.swap(1, 2));
+        let (set, report) = run(&inverted, &ObjectOptions::default()).unwrap();
+        assert_eq!(report.path, Path::Repaired);
+        assert_eq!(report.repair.as_ref().unwrap().components_flipped, 1);
+        assert!(
+            (set.total_volume() - volume).abs() <= 1e-9 * volume,
+            "{} vs {volume}",
+            set.total_volume()
+        );
+        assert!(set.fragments.len() > 1);
+    }
+}
+
 /// A box with its bottom face removed: repair fills it and the whole box fractures.
 #[test]
 fn box_without_floor_is_filled_and_fractured_whole() {

@@ -102,15 +102,24 @@ fn check_invariants(r: &Repaired) {
         .filter(|c| check_closed_manifold(c).is_ok())
         .count();
     assert_eq!(closed, r.report.components_closed, "{}", r.report.object);
-    for c in &comps {
+    let bounds: Vec<(DVec3, DVec3)> = comps.iter().map(|c| c.bounds().unwrap()).collect();
+    let volumes: Vec<f64> = comps.iter().map(volume).collect();
+    for (k, c) in comps.iter().enumerate() {
         if check_closed_manifold(c).is_ok() {
             // Flat closed pieces (zero-volume pillows) keep their orientation; separating
             // a pinch point moves a vertex by 1e-6 of the size, so their volume may
-            // come out a hair below zero.
-            let (lo, hi) = c.bounds().unwrap();
+            // come out a hair below zero. A cavity (the inner wall of a hollow solid,
+            // within the bounds of a larger component) faces inward.
+            let (lo, hi) = bounds[k];
             let d = (hi - lo).length();
+            let cavity = (0..comps.len()).any(|h| {
+                h != k
+                    && volumes[h] > -volumes[k]
+                    && bounds[h].0.cmple(lo).all()
+                    && bounds[h].1.cmpge(hi).all()
+            });
             assert!(
-                volume(c) >= -1e-5 * d * d * d,
+                cavity || volumes[k] >= -1e-5 * d * d * d,
                 "{}: closed component inside out",
                 r.report.object
             );
@@ -319,6 +328,74 @@ fn orient_flipped_triangles_and_inside_out_components() {
     check_oriented_outward(&r.mesh).unwrap();
 }
 
+/// `mesh` with every triangle wound the other way (normals as they are).
+fn reversed(mesh: &Mesh) -> Mesh {
+    let mut m = mesh.clone();
+    m.indices.iter_mut().for_each(|t| t.swap(1, 2));
+    m
+}
+
+/// Closed input turned inside out (as some exporters write it) is reversed whole, its
+/// normals with it when they pointed the inward winding's way; a cavity (the inner wall
+/// of a hollow solid) keeps its orientation, and a hollow solid turned inside out as a
+/// whole gets both walls back.
+#[test]
+fn orient_closed_inside_out_components() {
+    let sphere = primitives::icosphere(3, 1.5);
+    assert!(sphere.signed_volume() > 0.0);
+    // Winding reversed, normals still outward: the triangles are reversed back and the
+    // normals kept.
+    let r = run(&reversed(&sphere), &RepairOptions::default());
+    assert!(
+        r.report.already_closed && !r.report.unchanged,
+        "{}",
+        r.report
+    );
+    assert_eq!(r.report.components_flipped, 1);
+    assert_eq!(r.mesh, sphere);
+    // Winding and normals both reversed: both come back.
+    let mut inverted = reversed(&sphere);
+    inverted
+        .normals
+        .as_mut()
+        .unwrap()
+        .iter_mut()
+        .for_each(|n| *n = -*n);
+    let r = run(&inverted, &RepairOptions::default());
+    assert_eq!(r.report.components_flipped, 1);
+    assert_eq!(r.mesh, sphere);
+
+    let outer = primitives::box_at(DVec3::ZERO, DVec3::splat(4.0));
+    let inner = primitives::box_at(DVec3::splat(1.0), DVec3::splat(3.0));
+    let hollow = primitives::union_of_disjoint(&[outer.clone(), reversed(&inner)]);
+    let r = run(&hollow, &RepairOptions::default());
+    assert!(r.report.unchanged, "{}", r.report);
+    assert_eq!(r.report.components_flipped, 0);
+    assert_eq!(r.mesh, hollow);
+    // The hollow solid inside out: the outer wall negative, the inner positive.
+    let r = run(&reversed(&hollow), &RepairOptions::default());
+    assert_eq!(r.report.components_flipped, 2, "{}", r.report);
+    assert_eq!(r.mesh.indices, hollow.indices);
+    assert!((r.mesh.signed_volume() - 56.0).abs() < 1e-12);
+
+    // Two solids apart, one inside out: only that one is reversed.
+    let far = primitives::box_at(DVec3::splat(10.0), DVec3::splat(11.0));
+    let pair = primitives::union_of_disjoint(&[outer.clone(), reversed(&far)]);
+    let r = run(&pair, &RepairOptions::default());
+    assert_eq!(r.report.components_flipped, 1);
+    assert_eq!(
+        r.mesh,
+        primitives::union_of_disjoint(&[outer.clone(), far.clone()])
+    );
+    // Closed parts that cross (not nested) keep their orientation.
+    let crossing = primitives::union_of_disjoint(&[
+        outer.clone(),
+        primitives::box_at(DVec3::splat(3.0), DVec3::splat(5.0)),
+    ]);
+    let r = run(&crossing, &RepairOptions::default());
+    assert!(r.report.unchanged, "{}", r.report);
+}
+
 #[test]
 fn orient_mobius_strip_does_not_loop() {
     // A Möbius strip: non-orientable; one glue is cut, the rest is consistent.
@@ -505,6 +582,45 @@ proptest! {
         check_oriented_outward(&r.mesh).unwrap();
         let v = volume(&r.mesh);
         prop_assert!(v > 0.8 * volume(&sphere) && v < 1.01 * volume(&sphere));
+    }
+
+    /// Solids apart from each other, some hollow, any of them turned inside out (winding,
+    /// and normals or not): repair gives back the outward original exactly.
+    #[test]
+    fn prop_inside_out_solids_reversed(
+        solids in proptest::collection::vec((0usize..3, any::<bool>(), any::<bool>(), 0.3..2.0f64), 1..5),
+    ) {
+        let (mut given, mut want) = (Vec::new(), Vec::new());
+        for (k, &(shape, inside_out, normals_too, size)) in solids.iter().enumerate() {
+            let at = DVec3::new(5.0 * k as f64, 0.0, 0.0);
+            let mut parts = match shape {
+                0 => vec![primitives::icosphere(2, size)],
+                1 => vec![shardfall_testkit::fixtures::torus(0.2 * size, size, 12, 8)],
+                // A hollow box: its inner wall faces into the hollow.
+                _ => vec![
+                    primitives::box_at(DVec3::ZERO, DVec3::splat(2.0 * size)),
+                    reversed(&primitives::box_at(DVec3::splat(0.5 * size), DVec3::splat(1.5 * size))),
+                ],
+            };
+            for p in &mut parts {
+                p.positions.iter_mut().for_each(|x| *x += at);
+                want.push(p.clone());
+                let mut g = if inside_out { reversed(p) } else { p.clone() };
+                // (The torus fixture's normals are a constant placeholder, kept as they are.)
+                if inside_out && normals_too && shape != 1 {
+                    if let Some(n) = g.normals.as_mut() {
+                        n.iter_mut().for_each(|n| *n = -*n);
+                    }
+                }
+                given.push(g);
+            }
+        }
+        let (given, want) = (primitives::union_of_disjoint(&given), primitives::union_of_disjoint(&want));
+        let r = run(&given, &RepairOptions::default());
+        let flipped = solids.iter().filter(|s| s.1).map(|s| if s.0 == 2 { 2 } else { 1 }).sum::<usize>();
+        prop_assert_eq!(r.report.components_flipped, flipped);
+        prop_assert!(r.mesh.indices == want.indices, "triangles not restored");
+        prop_assert!(r.mesh.normals == want.normals, "normals not restored");
     }
 
     #[test]

@@ -227,7 +227,10 @@ impl Fracturer {
     /// The mesh must be a closed, consistently oriented 2-manifold once vertices are welded
     /// by position. Each fragment is one connected piece of the mesh's volume inside one
     /// cell; together they fill the mesh exactly, and neighbours share their cut vertices
-    /// bit for bit.
+    /// bit for bit. Orientation is taken as given: a component wound inside out (negative
+    /// volume, inside no other) gives fragments of negative volume;
+    /// [`repair_object`](crate::repair::repair_object) (and so
+    /// [`fracture_object`](crate::object::fracture_object)) reverses such components first.
     ///
     /// This is the one-shot cut: it validates the mesh and analyses its topology on every
     /// call. To blast one mesh many times, prepare it once with [`PreparedMesh::new`] and

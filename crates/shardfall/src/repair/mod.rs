@@ -60,6 +60,7 @@
 
 pub(crate) mod check;
 mod fill;
+mod orient;
 mod pinch;
 mod refine;
 mod surface;
@@ -227,7 +228,8 @@ pub struct RepairReport {
     pub unchanged: bool,
     /// The input was already closed and consistently oriented: nothing but triangles
     /// with repeated positions was touched (collinear slivers that take part in the
-    /// closed surface are kept).
+    /// closed surface are kept), and components that were inside out (negative volume,
+    /// inside no other component) were reversed (`components_flipped`).
     pub already_closed: bool,
     /// The absolute weld distance used (tolerance × bounding-box diagonal).
     pub weld_distance: f64,
@@ -248,7 +250,8 @@ pub struct RepairReport {
     pub components: usize,
     /// Triangles whose orientation was reversed to agree with their component.
     pub triangles_flipped: usize,
-    /// Components reversed as a whole to face outward.
+    /// Components reversed as a whole to face outward (closed input: those inside out,
+    /// see [`RepairReport::already_closed`]).
     pub components_flipped: usize,
     /// Glued edges that could not be made consistent (non-orientable surfaces) and were
     /// cut open instead.
@@ -319,8 +322,8 @@ impl std::fmt::Display for RepairReport {
         if self.already_closed {
             return writeln!(
                 f,
-                "  already closed and oriented: {} triangles with repeated positions dropped",
-                self.degenerate_dropped
+                "  already closed: {} triangles with repeated positions dropped, {} inside-out components reversed",
+                self.degenerate_dropped, self.components_flipped
             );
         }
         writeln!(
@@ -844,6 +847,11 @@ fn repair_pass(
                 next += 1;
             }
             *c = renumber[*c as usize];
+        }
+        // Components turned inside out (not cavities of another) face outward.
+        if components.len() == out.indices.len() {
+            report.components_flipped = orient::orient_closed(&mut out, &components, next as usize);
+            report.unchanged &= report.components_flipped == 0;
         }
         report.triangles_out = out.triangle_count();
         report.vertices_out = out.positions.len();
