@@ -535,6 +535,34 @@ fn gltf_external_buffer_resolves_next_to_the_file() {
     ));
 }
 
+/// A file that requires compressed geometry (Draco, meshopt) is refused by name: its
+/// accessors hold no usable data without the decoder. Other required extensions (a
+/// material's) do not change the geometry and load.
+#[test]
+fn gltf_required_geometry_compression_is_refused_by_name() {
+    let base: serde_json::Value =
+        serde_json::from_slice(&fixture_bytes("hierarchy_embedded.gltf")).unwrap();
+    for (ext, refused) in [
+        ("KHR_draco_mesh_compression", true),
+        ("EXT_meshopt_compression", true),
+        ("KHR_materials_unlit", false),
+    ] {
+        let mut doc = base.clone();
+        doc["extensionsUsed"] = json!([ext]);
+        doc["extensionsRequired"] = json!([ext]);
+        let bytes = serde_json::to_vec(&doc).unwrap();
+        let result = load_bytes(&bytes, Format::Gltf, "h");
+        if refused {
+            match result {
+                Err(IoError::Gltf(m)) => assert!(m.contains(ext), "{m}"),
+                other => panic!("{ext}: {other:?}"),
+            }
+        } else {
+            check_hierarchy(&result.unwrap());
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // GLB writer
 

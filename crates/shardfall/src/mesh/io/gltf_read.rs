@@ -66,9 +66,35 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), IoError> {
     Ok((json, bin))
 }
 
+/// Required extensions that change how geometry is stored, which this reader does not
+/// decode: without them the accessors hold no usable data (the glTF specification asks a
+/// loader to refuse such a file).
+const UNSUPPORTED_REQUIRED: &[&str] = &[
+    "KHR_draco_mesh_compression",
+    "EXT_meshopt_compression",
+    "KHR_meshopt_compression",
+];
+
+/// The glTF JSON, parsed, refusing files whose geometry needs an extension this reader
+/// does not decode.
+fn parse_root(json: &[u8]) -> Result<Root, IoError> {
+    let root = Root::from_slice(json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    if let Some(x) = root
+        .extensions_required
+        .iter()
+        .find(|x| UNSUPPORTED_REQUIRED.contains(&x.as_str()))
+    {
+        return Err(err(format!(
+            "the file requires the extension {x} (compressed geometry), which is not \
+             supported: decode it first (for example with glTF-Transform)"
+        )));
+    }
+    Ok(root)
+}
+
 pub(super) fn read(bytes: &[u8], base: Option<&Path>) -> Result<Vec<LoadedNode>, IoError> {
     let (json, blob) = split_glb(bytes)?;
-    let root = Root::from_slice(json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    let root = parse_root(json)?;
     let buffers = load_buffers(&root, base, blob)?;
     let reader = Accessors {
         root: &root,
@@ -267,7 +293,7 @@ fn msft_lods(json: &[u8], count: usize) -> Result<Vec<Vec<usize>>, IoError> {
 
 pub(super) fn read_hierarchy(bytes: &[u8], base: Option<&Path>) -> Result<GltfHierarchy, IoError> {
     let (json, blob) = split_glb(bytes)?;
-    let root = Root::from_slice(json).map_err(|e| err(format!("invalid glTF JSON: {e}")))?;
+    let root = parse_root(json)?;
     let buffers = load_buffers(&root, base, blob)?;
     let lods = msft_lods(json, root.nodes.len())?;
     let reader = Accessors {
