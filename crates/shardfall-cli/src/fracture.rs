@@ -8,10 +8,10 @@ use anyhow::Context;
 use clap::Args;
 use glam::DVec3;
 use serde_json::{json, Value};
-use shardfall::clip::{FractureOptions, Fracturer};
+use shardfall::clip::{FractureError, FractureOptions, Fracturer};
 use shardfall::fragment::{Bond, FragmentSet};
 use shardfall::mesh::io::{self, LoadedNode, OutputNode};
-use shardfall::object::{fracture_object, Mode, ObjectOptions, ObjectTimings};
+use shardfall::object::{fracture_object, Mode, ObjectError, ObjectOptions, ObjectTimings};
 use shardfall::pattern::{Material, Pattern};
 use shardfall::placement::Placement;
 
@@ -280,6 +280,8 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
     let mut objects: Vec<Value> = Vec::new();
     let mut fragment_sources: Vec<String> = Vec::new();
     let mut untouched: Vec<String> = Vec::new();
+    // Objects left whole because the blast's grid is too coarse for them.
+    let mut too_small: Vec<String> = Vec::new();
     let mut totals = ObjectTimings::default();
     let (mut solid_volume, mut input_triangles) = (0.0, 0usize);
     let mut done = 0usize;
@@ -303,15 +305,39 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
             node.mesh.triangle_count()
         ));
         let options = object_options(a, &node, a.density)?;
-        let r = fracture_object(
+        let r = match fracture_object(
             &mut fracturer,
             &node.name,
             &node.mesh,
             &pattern,
             &placement,
             &options,
-        )
-        .with_context(|| format!("cannot fracture {}", a.input.display()))?;
+        ) {
+            // An object far smaller than the blast's grid step (a small prop under a
+            // blast of kilometres) stays whole, as in a simulated blast, when other
+            // objects are fractured; alone, the error is the answer.
+            Err(
+                e @ ObjectError::Fracture {
+                    source: FractureError::RadiusTooLarge { .. },
+                    ..
+                },
+            ) if targets > 1 => {
+                let e = anyhow::Error::from(e);
+                steps.suspend(|| eprintln!("warning: {} left whole: {e:#}", node.name));
+                too_small.push(node.name.clone());
+                untouched.push(node.name.clone());
+                let closed = shardfall::mesh::Topology::new(&node.mesh).is_closed();
+                let volume = closed.then(|| node.mesh.signed_volume());
+                out.push(OutputNode {
+                    extras: report::untouched_extras(&node.name, node.extras, volume),
+                    name: node.name,
+                    mesh: node.mesh,
+                    attributes: node.attributes,
+                });
+                continue;
+            }
+            r => r.with_context(|| format!("cannot fracture {}", a.input.display()))?,
+        };
         if a.text {
             steps.suspend(|| print_object(&r.report, r.set.fragments.len()));
         }
@@ -353,6 +379,7 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
         }));
     }
 
+    let fractured = targets - too_small.len();
     steps.step(format!("writing {}", a.out.display()));
     let start = Instant::now();
     io::write_glb(&a.out, &out).with_context(|| format!("cannot write {}", a.out.display()))?;
@@ -364,6 +391,7 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
                 solid_volume,
                 objects,
                 untouched,
+                left_whole: too_small,
                 sources: &fragment_sources,
             },
             pattern_info,
@@ -383,7 +411,7 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
 
     let error = report::volume_error(&all, solid_volume);
     println!(
-        "{}: {targets} objects fractured, {} nodes unchanged, {} fragments, {} bonds, volume error {error:.2e}, {:.1} ms (repair {:.1}, winding {:.1}, shell {:.1}, cut {:.1}) -> {}",
+        "{}: {fractured} objects fractured, {} nodes unchanged, {} fragments, {} bonds, volume error {error:.2e}, {:.1} ms (repair {:.1}, winding {:.1}, shell {:.1}, cut {:.1}) -> {}",
         a.input.display(),
         out.len() - all.fragments.len(),
         all.fragments.len(),

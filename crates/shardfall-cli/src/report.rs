@@ -114,15 +114,18 @@ pub struct ObjectsInput<'a> {
     pub solid_volume: f64,
     /// Per fractured object: name, triangles, fragment range, the object report.
     pub objects: Vec<Value>,
-    /// Nodes written unchanged (outside the blast).
+    /// Nodes written unchanged (outside the blast, or left whole).
     pub untouched: Vec<String>,
+    /// Nodes in the blast left whole: far smaller than its grid step
+    /// (`FractureError::RadiusTooLarge`).
+    pub left_whole: Vec<String>,
     /// Source node of every fragment.
     pub sources: &'a [String],
 }
 
 /// The report of a fracture over the nodes of a file: `input` (triangles and solid
 /// volume of the fractured objects), `objects` (each with its repair and path),
-/// `untouched`, `fragments` (each with its `source`), global `bonds`, `volume_error`
+/// `untouched`, `left_whole`, `fragments` (each with its `source`), global `bonds`, `volume_error`
 /// (fragments against the solids fractured), `timings_ms`.
 pub fn fracture_objects(
     input: ObjectsInput<'_>,
@@ -153,6 +156,7 @@ pub fn fracture_objects(
         "placement": placement(place),
         "objects": input.objects,
         "untouched": input.untouched,
+        "left_whole": input.left_whole,
         "fragments": fragments,
         "bonds": set.bonds.iter().map(|b| json!({ "a": b.a, "b": b.b, "area": b.area })).collect::<Vec<_>>(),
         "volume_error": error,

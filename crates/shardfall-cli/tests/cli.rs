@@ -756,6 +756,67 @@ fn fracture_each_node_in_the_blast_as_its_own_object() {
     assert_eq!(counts.len(), 2);
 }
 
+/// An object far smaller than the blast's grid step (a micrometre speck under a 30 m
+/// blast) is left whole, with a warning and `left_whole` in the report, while the others
+/// are fractured; alone, it is a bad-input error naming the radius limit.
+#[test]
+fn speck_under_a_huge_blast_is_left_whole() {
+    let dir = TempDir::new("cli-speck");
+    let speck = primitives::box_at(DVec3::splat(0.25), DVec3::splat(0.25 + 1e-6));
+    let input = write_nodes(
+        &dir,
+        "scene.glb",
+        vec![
+            (
+                "block",
+                primitives::box_at(DVec3::ZERO, DVec3::splat(4.0)),
+                Value::Null,
+            ),
+            ("speck", speck.clone(), Value::Null),
+        ],
+    );
+    let (glb, report) = (dir.str("out.glb"), dir.str("report.json"));
+    let args = |input: &str, out: &str| {
+        vec![
+            "fracture".to_string(),
+            input.to_string(),
+            "--material".into(),
+            "concrete".into(),
+            "--cells".into(),
+            "16".into(),
+            "--at".into(),
+            "2,2,2".into(),
+            "--radius".into(),
+            "30".into(),
+            "--out".into(),
+            out.to_string(),
+        ]
+    };
+    let mut both = args(input.to_str().unwrap(), &glb);
+    both.extend(["--report".to_string(), report.clone()]);
+    let out = shardfall(&both.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_ok(&out);
+    assert!(
+        stderr(&out).contains("speck left whole") && stderr(&out).contains("use a radius below"),
+        "{}",
+        stderr(&out)
+    );
+    let doc = read_json(Path::new(&report));
+    assert_eq!(doc["left_whole"], serde_json::json!(["speck"]));
+    assert_eq!(doc["untouched"], serde_json::json!(["speck"]));
+    assert!(doc["volume_error"].as_f64().unwrap() < 1e-9);
+    let nodes = io::load(Path::new(&glb)).unwrap();
+    assert!(nodes
+        .iter()
+        .any(|n| n.name == "speck" && n.mesh.triangle_count() == 12));
+    assert!(nodes.iter().any(|n| n.name.starts_with("block/fragment_")));
+
+    let alone = write_nodes(&dir, "speck.glb", vec![("speck", speck, Value::Null)]);
+    let one = args(alone.to_str().unwrap(), &dir.str("speck_out.glb"));
+    let out = shardfall(&one.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_bad_input(&out, &["speck", "blast radius", "use a radius below"]);
+}
+
 #[test]
 fn bad_open_object_without_repair_names_the_node() {
     let dir = TempDir::new("cli-norepair");

@@ -135,6 +135,23 @@ pub enum FractureError {
         /// The supported limit.
         limit: f64,
     },
+    /// The blast radius is so large next to the mesh that the exact grid (its step is the
+    /// radius / 2^24) merges the mesh's vertices: the mesh spans fewer than 2^10 steps.
+    #[error(
+        "blast radius {radius:.3e} is too large for this mesh ({size:.3e} across): the exact \
+         grid's step (radius / 2^24 = {step:.3e}) merges its vertices; use a radius below \
+         {limit:.3e}"
+    )]
+    RadiusTooLarge {
+        /// The blast radius (the placement's scale).
+        radius: f64,
+        /// The mesh's bounding-box diagonal.
+        size: f64,
+        /// The grid step in mesh units.
+        step: f64,
+        /// The largest radius for which the mesh spans 2^10 grid steps.
+        limit: f64,
+    },
     /// A configuration the symbolic perturbation cannot break (e.g. four co-circular sites
     /// making three planes of one cell share a line). Pick another pattern or seed.
     #[error("degenerate pattern: {0}")]
@@ -262,6 +279,7 @@ impl Fracturer {
         let t1 = std::time::Instant::now();
         self.refused = None;
         let (grid, topo) = weld_on_grid(mesh, placement)?;
+        check_resolution(mesh, &topo, placement)?;
         // The one-pass test; the full report (slower) only to explain a failure.
         let Some(analysis) = topo.closed_analysis() else {
             if self.quiet_not_closed {
@@ -411,6 +429,43 @@ impl Fracturer {
         self.stats = stats;
         Ok(set)
     }
+}
+
+/// Fewest grid steps a mesh whose grid weld merges distinct positions must span: below
+/// that the radius, not the mesh, is at fault (see [`FractureError::RadiusTooLarge`]).
+const MIN_GRID_SPAN: f64 = 1024.0;
+
+/// Refuses a blast radius so large that the grid weld (`topo`, of `mesh` under
+/// `placement`) merged distinct positions of a mesh spanning fewer than
+/// [`MIN_GRID_SPAN`] grid steps: what is left of it on the grid is not the mesh. (A
+/// larger mesh whose close vertices merge goes on: its closedness on the grid decides.)
+fn check_resolution(
+    mesh: &Mesh,
+    topo: &Topology,
+    placement: &Placement,
+) -> Result<(), FractureError> {
+    let Some((lo, hi)) = mesh.bounds() else {
+        return Ok(());
+    };
+    let size = (hi - lo).length();
+    let step = placement.scale / GRID;
+    if size >= MIN_GRID_SPAN * step {
+        return Ok(());
+    }
+    let merged = mesh
+        .positions
+        .iter()
+        .zip(&topo.weld)
+        .any(|(p, &w)| topo.welded_positions[w as usize] != *p);
+    if !merged {
+        return Ok(());
+    }
+    Err(FractureError::RadiusTooLarge {
+        radius: placement.scale,
+        size,
+        step,
+        limit: size * GRID / MIN_GRID_SPAN,
+    })
 }
 
 /// The placement and option checks both entry points start with.

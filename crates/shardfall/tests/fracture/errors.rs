@@ -219,6 +219,52 @@ fn mesh_far_from_the_blast_is_too_large() {
     ));
 }
 
+/// A blast radius so large that the grid's step merges the mesh's vertices is refused
+/// with the limit named; one just under it, and a large one that merges nothing, cut.
+#[test]
+fn radius_far_larger_than_the_mesh_is_refused() {
+    let mut speck = cube();
+    speck.positions.iter_mut().for_each(|p| *p *= 1e-6);
+    let huge = Placement {
+        scale: 30.0,
+        ..blast()
+    };
+    match run(&speck, &huge, &options()) {
+        FractureError::RadiusTooLarge {
+            radius,
+            size,
+            step,
+            limit,
+        } => {
+            assert_eq!(radius, 30.0);
+            assert!((size - 3f64.sqrt() * 1e-6).abs() < 1e-15, "{size}");
+            assert!((step - 30.0 / 16_777_216.0).abs() < 1e-18, "{step}");
+            assert!(limit < radius && limit > 1e-3, "{limit}");
+            // At the suggested limit the cut works and the speck comes back whole.
+            let ok = Placement {
+                scale: limit * 0.99,
+                ..blast()
+            };
+            let set = Fracturer::new()
+                .fracture(&speck, &pattern(), &ok, &options())
+                .unwrap();
+            let v: f64 = set.fragments.iter().map(|f| f.mass.volume).sum();
+            assert!((v - 1e-18).abs() < 1e-27, "{v}");
+        }
+        e => panic!("{e:?}"),
+    }
+    assert!(format!("{}", run(&speck, &huge, &options())).contains("use a radius below"));
+    // The grid merges nothing: a radius 10⁵ times the mesh still cuts.
+    let large = Placement {
+        scale: 1e5,
+        ..blast()
+    };
+    let set = Fracturer::new()
+        .fracture(&cube(), &pattern(), &large, &options())
+        .unwrap();
+    check_set(&cube(), &pattern(), &large, &set).unwrap();
+}
+
 /// A pattern the cutter cannot use is an error, not a panic.
 #[test]
 fn broken_patterns() {
