@@ -98,15 +98,27 @@ fn inside_out(mesh: &Mesh, comps: &[u32], count: usize) -> Vec<bool> {
     if negative.is_empty() {
         return flip;
     }
-    // Winding number of component `k` at `p`, by solid angles (only components that
-    // may host a cavity pay this).
+    // Each component's triangles, for the winding numbers below.
+    let mut start = vec![0usize; count + 1];
+    for &k in comps {
+        start[k as usize + 1] += 1;
+    }
+    for k in 0..count {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut by_comp = vec![0u32; comps.len()];
+    for (t, &k) in comps.iter().enumerate() {
+        by_comp[fill[k as usize]] = t as u32;
+        fill[k as usize] += 1;
+    }
+    // Winding number of component `k` at `p`, by solid angles (only components whose
+    // bounds hold `p` pay this).
     let winding = |k: usize, p: DVec3| -> f64 {
         let mut sum = 0.0;
-        for (t, &[a, b, c]) in mesh.indices.iter().enumerate() {
-            if comps[t] as usize == k {
-                let [pa, pb, pc] = [a, b, c].map(|i| pos[i as usize]);
-                sum += crate::winding::solid_angle(pa, pb, pc, p);
-            }
+        for &t in &by_comp[start[k]..start[k + 1]] {
+            let [pa, pb, pc] = mesh.indices[t as usize].map(|i| pos[i as usize]);
+            sum += crate::winding::solid_angle(pa, pb, pc, p);
         }
         sum / (4.0 * std::f64::consts::PI)
     };
@@ -116,21 +128,22 @@ fn inside_out(mesh: &Mesh, comps: &[u32], count: usize) -> Vec<bool> {
         (pos[a as usize] + pos[b as usize] + pos[c as usize]) / 3.0
     };
     let inside = |p: DVec3, h: usize| p.cmpge(lo[h]).all() && p.cmple(hi[h]).all();
+    let positive: Vec<usize> = (0..count).filter(|&h| volume[h] > 0.0).collect();
     for &k in &negative {
         let p = point(k);
-        let hosted = (0..count).any(|h| {
-            h != k && volume[h] > -volume[k] && inside(p, h) && (winding(h, p) - 1.0).abs() < 0.5
-        });
+        let hosted = positive
+            .iter()
+            .any(|&h| volume[h] > -volume[k] && inside(p, h) && (winding(h, p) - 1.0).abs() < 0.5);
         flip[k] = !hosted;
     }
     // A hollow solid turned inside out has its inner wall facing into the hollow: a
     // component of positive volume within the bounds of one just reversed, where that one
     // (as given) has winding number -1, is that wall, and becomes its cavity.
     let reversed: Vec<usize> = negative.iter().copied().filter(|&k| flip[k]).collect();
-    for k in 0..count {
-        if first[k] == usize::MAX || volume[k] <= 0.0 {
-            continue;
-        }
+    if reversed.is_empty() {
+        return flip;
+    }
+    for &k in &positive {
         let p = point(k);
         flip[k] = reversed.iter().any(|&h| {
             -volume[h] > volume[k]
