@@ -288,14 +288,7 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
     for (node, hit) in nodes.into_iter().zip(hit) {
         if !hit {
             untouched.push(node.name.clone());
-            let closed = shardfall::mesh::Topology::new(&node.mesh).is_closed();
-            let volume = closed.then(|| node.mesh.signed_volume());
-            out.push(OutputNode {
-                extras: report::untouched_extras(&node.name, node.extras, volume),
-                name: node.name,
-                mesh: node.mesh,
-                attributes: node.attributes,
-            });
+            out.push(unchanged(node));
             continue;
         }
         done += 1;
@@ -326,14 +319,7 @@ pub fn run(a: &FractureArgs) -> anyhow::Result<()> {
                 steps.suspend(|| eprintln!("warning: {} left whole: {e:#}", node.name));
                 too_small.push(node.name.clone());
                 untouched.push(node.name.clone());
-                let closed = shardfall::mesh::Topology::new(&node.mesh).is_closed();
-                let volume = closed.then(|| node.mesh.signed_volume());
-                out.push(OutputNode {
-                    extras: report::untouched_extras(&node.name, node.extras, volume),
-                    name: node.name,
-                    mesh: node.mesh,
-                    attributes: node.attributes,
-                });
+                out.push(unchanged(node));
                 continue;
             }
             r => r.with_context(|| format!("cannot fracture {}", a.input.display()))?,
@@ -431,4 +417,17 @@ pub fn write_json(path: &Path, doc: &Value) -> anyhow::Result<()> {
     let mut text = serde_json::to_string_pretty(doc).context("cannot encode the report")?;
     text.push('\n');
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A node written as it was read, with the origin block every output node carries (its
+/// volume when closed).
+fn unchanged(node: LoadedNode) -> OutputNode {
+    let closed = shardfall::mesh::Topology::new(&node.mesh).is_closed();
+    let volume = closed.then(|| node.mesh.signed_volume());
+    OutputNode {
+        extras: report::untouched_extras(&node.name, node.extras, volume),
+        name: node.name,
+        mesh: node.mesh,
+        attributes: node.attributes,
+    }
 }

@@ -99,19 +99,7 @@ fn inside_out(mesh: &Mesh, comps: &[u32], count: usize) -> Vec<bool> {
         return flip;
     }
     // Each component's triangles, for the winding numbers below.
-    let mut start = vec![0usize; count + 1];
-    for &k in comps {
-        start[k as usize + 1] += 1;
-    }
-    for k in 0..count {
-        start[k + 1] += start[k];
-    }
-    let mut fill = start.clone();
-    let mut by_comp = vec![0u32; comps.len()];
-    for (t, &k) in comps.iter().enumerate() {
-        by_comp[fill[k as usize]] = t as u32;
-        fill[k as usize] += 1;
-    }
+    let (start, by_comp) = crate::math::buckets::by_key(comps, count);
     // Winding number of component `k` at `p`, by solid angles (only components whose
     // bounds hold `p` pay this).
     let winding = |k: usize, p: DVec3| -> f64 {

@@ -558,19 +558,7 @@ fn classify_by_shape(
 /// vertices (positions, normals, UVs) compacted, its surface and material names.
 fn extract_groups(mesh: &Mesh, out_of_triangle: &[u32], outputs: &mut [Mesh]) {
     let n_out = outputs.len();
-    let mut start = vec![0usize; n_out + 1];
-    for &o in out_of_triangle {
-        start[o as usize + 1] += 1;
-    }
-    for i in 0..n_out {
-        start[i + 1] += start[i];
-    }
-    let mut next = start.clone();
-    let mut order = vec![0u32; out_of_triangle.len()];
-    for (t, &o) in out_of_triangle.iter().enumerate() {
-        order[next[o as usize]] = t as u32;
-        next[o as usize] += 1;
-    }
+    let (start, order) = crate::math::buckets::by_key(out_of_triangle, n_out);
     let nv = mesh.positions.len();
     let mut stamp = vec![u32::MAX; nv];
     let mut remap = vec![0u32; nv];
