@@ -594,54 +594,21 @@ fn group_cavities(topo: &Topology, comp_of_tri: &mut [u32], count: usize) -> usi
     if count < 2 {
         return count;
     }
-    let pos = &topo.welded_positions;
-    let mut origin: Vec<Option<glam::DVec3>> = vec![None; count];
-    let mut volume = vec![0.0f64; count];
-    let mut first = vec![u32::MAX; count];
-    for (t, &[a, b, c]) in topo.triangles.iter().enumerate() {
-        let k = comp_of_tri[t];
-        if k == DROPPED {
-            continue;
-        }
-        let k = k as usize;
-        let (pa, pb, pc) = (pos[a as usize], pos[b as usize], pos[c as usize]);
-        let o = *origin[k].get_or_insert(pa);
-        volume[k] += (pa - o).dot((pb - o).cross(pc - o)) / 6.0;
-        if first[k] == u32::MAX {
-            first[k] = t as u32;
-        }
-    }
+    let comps = crate::winding::nesting::Components::of(
+        &topo.triangles,
+        &topo.welded_positions,
+        comp_of_tri,
+        count,
+    );
     let cavities: Vec<usize> = (0..count)
-        .filter(|&k| volume[k] < 0.0 && first[k] != u32::MAX)
+        .filter(|&k| comps.six_volume[k] < 0.0 && comps.first[k] != usize::MAX)
         .collect();
     if cavities.is_empty() {
         return count;
     }
-    // Winding number of component `k` at `p` (solid angles; only cavities pay this).
-    let winding = |k: usize, p: glam::DVec3| -> f64 {
-        let mut sum = 0.0;
-        for (t, &[a, b, c]) in topo.triangles.iter().enumerate() {
-            if comp_of_tri[t] as usize == k {
-                sum += crate::winding::solid_angle(
-                    pos[a as usize],
-                    pos[b as usize],
-                    pos[c as usize],
-                    p,
-                );
-            }
-        }
-        sum / (4.0 * std::f64::consts::PI)
-    };
     let mut target: Vec<u32> = (0..count as u32).collect();
     for &cav in &cavities {
-        // A point of the cavity's surface: the centroid of its first triangle.
-        let [a, b, c] = topo.triangles[first[cav] as usize];
-        let p = (pos[a as usize] + pos[b as usize] + pos[c as usize]) / 3.0;
-        let host = (0..count)
-            .filter(|&k| volume[k] > 0.0 && volume[k] > -volume[cav])
-            .filter(|&k| (winding(k, p) - 1.0).abs() < 0.5)
-            .min_by(|&x, &y| volume[x].total_cmp(&volume[y]));
-        if let Some(h) = host {
+        if let Some(h) = comps.host(cav) {
             target[cav] = h as u32;
         }
     }

@@ -3,8 +3,9 @@
 //!
 //! A closed component of negative volume is either the inner wall of a hollow solid (a
 //! cavity: the cutter joins it to the component around it) or a solid turned inside out.
-//! It is a cavity when a component of larger positive volume has winding number 1 at a
-//! point of it; otherwise it is reversed, and so is a component of positive volume that
+//! It is a cavity when it has a host, by the rule the cutter uses
+//! ([`Components::host`]: a component of larger positive volume with winding number 1
+//! at a point of it); otherwise it is reversed, and so is a component of positive volume that
 //! lies within it (the inner wall of a hollow solid turned inside out as a whole). Normals
 //! are reversed with their component's triangles when they clearly agreed with its
 //! winding.
@@ -14,6 +15,7 @@
 use glam::DVec3;
 
 use crate::mesh::Mesh;
+use crate::winding::nesting::Components;
 
 /// Relative volume (of the bounding-box diagonal cubed) below which a component is
 /// flat, and keeps its orientation: a sheet or card, not a solid.
@@ -70,59 +72,18 @@ pub(crate) fn orient_closed(mesh: &mut Mesh, comps: &[u32], count: usize) -> usi
 
 /// Per component, whether it is inside out (see the module documentation).
 fn inside_out(mesh: &Mesh, comps: &[u32], count: usize) -> Vec<bool> {
-    let pos = &mesh.positions;
-    let mut origin: Vec<Option<DVec3>> = vec![None; count];
-    // Six times the signed volume, about the component's first corner.
-    let mut volume = vec![0.0f64; count];
-    let mut lo = vec![DVec3::INFINITY; count];
-    let mut hi = vec![DVec3::NEG_INFINITY; count];
-    let mut first = vec![usize::MAX; count];
-    for (t, &[a, b, c]) in mesh.indices.iter().enumerate() {
-        let k = comps[t] as usize;
-        let [pa, pb, pc] = [a, b, c].map(|i| pos[i as usize]);
-        let o = *origin[k].get_or_insert(pa);
-        volume[k] += (pa - o).dot((pb - o).cross(pc - o));
-        lo[k] = lo[k].min(pa).min(pb).min(pc);
-        hi[k] = hi[k].max(pa).max(pb).max(pc);
-        if first[k] == usize::MAX {
-            first[k] = t;
-        }
-    }
+    let c = Components::of(&mesh.indices, &mesh.positions, comps, count);
+    let volume = &c.six_volume;
+    let (lo, hi) = (&c.lo, &c.hi);
     let negative: Vec<usize> = (0..count)
         .filter(|&k| {
             let size = (hi[k] - lo[k]).length();
-            first[k] != usize::MAX && volume[k] < -FLAT * size * size * size
+            c.first[k] != usize::MAX && volume[k] < -FLAT * size * size * size
         })
         .collect();
     let mut flip = vec![false; count];
-    if negative.is_empty() {
-        return flip;
-    }
-    // Each component's triangles, for the winding numbers below.
-    let (start, by_comp) = crate::math::buckets::by_key(comps, count);
-    // Winding number of component `k` at `p`, by solid angles (only components whose
-    // bounds hold `p` pay this).
-    let winding = |k: usize, p: DVec3| -> f64 {
-        let mut sum = 0.0;
-        for &t in &by_comp[start[k]..start[k + 1]] {
-            let [pa, pb, pc] = mesh.indices[t as usize].map(|i| pos[i as usize]);
-            sum += crate::winding::solid_angle(pa, pb, pc, p);
-        }
-        sum / (4.0 * std::f64::consts::PI)
-    };
-    // A point of component `k`: the centroid of its first triangle.
-    let point = |k: usize| {
-        let [a, b, c] = mesh.indices[first[k]];
-        (pos[a as usize] + pos[b as usize] + pos[c as usize]) / 3.0
-    };
-    let inside = |p: DVec3, h: usize| p.cmpge(lo[h]).all() && p.cmple(hi[h]).all();
-    let positive: Vec<usize> = (0..count).filter(|&h| volume[h] > 0.0).collect();
     for &k in &negative {
-        let p = point(k);
-        let hosted = positive
-            .iter()
-            .any(|&h| volume[h] > -volume[k] && inside(p, h) && (winding(h, p) - 1.0).abs() < 0.5);
-        flip[k] = !hosted;
+        flip[k] = c.host(k).is_none();
     }
     // A hollow solid turned inside out has its inner wall facing into the hollow: a
     // component of positive volume within the bounds of one just reversed, where that one
@@ -131,13 +92,13 @@ fn inside_out(mesh: &Mesh, comps: &[u32], count: usize) -> Vec<bool> {
     if reversed.is_empty() {
         return flip;
     }
-    for &k in &positive {
-        let p = point(k);
+    for k in (0..count).filter(|&k| volume[k] > 0.0) {
+        let p = c.point(k);
         flip[k] = reversed.iter().any(|&h| {
             -volume[h] > volume[k]
                 && lo[k].cmpge(lo[h]).all()
                 && hi[k].cmple(hi[h]).all()
-                && (winding(h, p) + 1.0).abs() < 0.5
+                && (c.winding(h, p) + 1.0).abs() < 0.5
         });
     }
     flip

@@ -40,6 +40,7 @@
 //! or coincident corners, collinear corners) contribute 0 and are left out of the tree.
 
 mod bvh;
+pub(crate) mod nesting;
 mod sampling;
 
 pub use sampling::solid_volume_by_sampling;
