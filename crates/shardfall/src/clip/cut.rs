@@ -921,6 +921,17 @@ impl<'a> Cut<'a> {
             tri_points,
             edge_points,
         };
+        if let Some(two) = self.two_cells(&ctx, cells) {
+            // The usual crossing: one plane splits the triangle between two cells. The
+            // same polygons, in the same order, as the walk below makes of it.
+            let result = self.emit_two(out, &mut ctx, two, comp, orig);
+            sc.vals = ctx.vals;
+            sc.plane_slot = ctx.plane_slot;
+            sc.tri_points = ctx.tri_points;
+            sc.edge_points = ctx.edge_points;
+            out.scratch = Some(sc);
+            return result;
+        }
         let (mut queue, mut visited) = (
             std::mem::take(&mut sc.queue),
             std::mem::take(&mut sc.visited),
@@ -961,6 +972,80 @@ impl<'a> Cut<'a> {
         sc.edge_points = ctx.edge_points;
         out.scratch = Some(sc);
         Ok(())
+    }
+
+    /// The cells and split of a triangle that one plane divides between two cells,
+    /// in the order the walk of [`Cut::clip_triangle`] visits them: per cell, the index of
+    /// that plane among its planes and which corners lie inside. `None` for any other
+    /// triangle (three cells, further planes crossing it, a corner too near the plane to
+    /// tell in `f64`, split faces), which the walk handles.
+    #[inline(always)]
+    fn two_cells(&self, ctx: &TriCtx, cells: [u32; 3]) -> Option<[(u32, u32, [bool; 3]); 2]> {
+        // The walk starts with `cells[0]` queued first, so it clips the other cell first.
+        let y = cells[0];
+        let x = if cells[1] != y { cells[1] } else { cells[2] };
+        if x == y || (cells[2] != x && cells[2] != y) {
+            return None;
+        }
+        let (kx, ix) = self.single_cut(ctx, x)?;
+        let (ky, iy) = self.single_cut(ctx, y)?;
+        let cx = self.cx;
+        let (px, py) = (
+            cx.cells[x as usize].planes[kx],
+            cx.cells[y as usize].planes[ky],
+        );
+        if px.plane != py.plane
+            || (0..3).any(|i| ix[i] == iy[i])
+            || cx.cells[x as usize].plane_faces[kx].faces.len() != 1
+            || cx.cells[y as usize].plane_faces[ky].faces.len() != 1
+        {
+            return None;
+        }
+        // Cells beyond the plane that the walk would try too.
+        for &(d, fl) in &cx.plane_cells[px.plane as usize] {
+            if (fl != px.flip && d != y) || (fl != py.flip && d != x) {
+                return None;
+            }
+        }
+        Some([(x, kx as u32, ix), (y, ky as u32, iy)])
+    }
+
+    /// The one plane of cell `c` that crosses the triangle (its index, and which corners
+    /// are inside), decided from `f64` values beyond their error bounds as
+    /// [`Cut::clip_into`] decides them; `None` when there is not exactly one, or a corner
+    /// is too near it, or the cell's faces are split.
+    #[inline(always)]
+    fn single_cut(&self, ctx: &TriCtx, c: u32) -> Option<(usize, [bool; 3])> {
+        let cell = &self.cx.cells[c as usize];
+        if cell.has_splits {
+            return None;
+        }
+        let base = self.cell_off[c as usize] as usize;
+        let planes = &self.cell_f64[base..base + cell.planes.len()];
+        let [c0, c1, c2] = ctx.ball;
+        let r = ctx.ball_r;
+        let mut found = None;
+        let mut next = 0;
+        while let Some(skipped) = planes[next..].iter().position(|&[a, b, cc, d, err, norm]| {
+            a * c0 + b * c1 + cc * c2 + d + (norm * r + 3.0 * err) >= 0.0
+        }) {
+            let k = next + skipped;
+            next = k + 1;
+            let [a, b, cc, d, err, _] = planes[k];
+            let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
+            if v[0] < -err && v[1] < -err && v[2] < -err {
+                continue;
+            }
+            if found.is_some() || v.iter().any(|x| x.abs() <= err) {
+                return None;
+            }
+            let inside = v.map(|x| x < 0.0);
+            if !inside.iter().any(|&i| i) {
+                return None;
+            }
+            found = Some((k, inside));
+        }
+        found
     }
 
     /// Sign of plane `s` (global orientation) at a polygon vertex.
@@ -1148,32 +1233,7 @@ impl<'a> Cut<'a> {
             if !any_out {
                 continue;
             }
-            let n = pv.len();
-            npv.clear();
-            nsup.clear();
-            for i in 0..n {
-                let j = next_corner(i, n);
-                let x = || match sup[i] {
-                    Sup::Edge(k) => PV::Edge { k, plane: cp.plane },
-                    Sup::Plane(p, _) => PV::Tri {
-                        p: p.min(cp.plane),
-                        q: p.max(cp.plane),
-                    },
-                };
-                if inside[i] {
-                    npv.push(pv[i]);
-                    nsup.push(sup[i]);
-                    if !inside[j] {
-                        npv.push(x());
-                        nsup.push(Sup::Plane(cp.plane, k as u32));
-                    }
-                } else if inside[j] {
-                    npv.push(x());
-                    nsup.push(sup[i]);
-                }
-            }
-            std::mem::swap(pv, npv);
-            std::mem::swap(sup, nsup);
+            keep_inside(pv, sup, inside, cp.plane, k as u32, npv, nsup);
         }
         if pv.len() < 3 {
             return Ok(false);
@@ -1299,6 +1359,75 @@ impl<'a> Cut<'a> {
         sc.ids = ids;
         sc.attrs = attrs;
         sc.points = points;
+        Ok(())
+    }
+
+    /// [`Cut::emit`] for a triangle that one plane divides between two cells (see
+    /// [`Cut::two_cells`]): the same vertices, pieces and cut segment, in the same order,
+    /// with the polygons (a triangle and a quadrilateral) kept in registers.
+    fn emit_two(
+        &self,
+        out: &mut Sink,
+        ctx: &mut TriCtx,
+        two: [(u32, u32, [bool; 3]); 2],
+        comp: u32,
+        orig: [u32; 3],
+    ) -> Result<(), FractureError> {
+        let welded = &self.topo.welded_positions;
+        let tri_normal = {
+            let [a, b, cc] = ctx.w.map(|v| welded[v as usize]);
+            (b - a).cross(cc - a)
+        };
+        for (c, k, inside) in two {
+            let cell = &self.cx.cells[c as usize];
+            let plane = cell.planes[k as usize].plane;
+            // The triangle's Sutherland–Hodgman step against `plane`, as `keep_inside`.
+            let (mut ids, mut attrs, mut n, mut seg) = ([0u32; 4], [Attr::Orig(0); 4], 0, 0);
+            for i in 0..3 {
+                let j = if i == 2 { 0 } else { i + 1 };
+                if inside[i] {
+                    (ids[n], attrs[n]) = (ctx.w[i], Attr::Orig(orig[i]));
+                    n += 1;
+                }
+                if inside[i] != inside[j] {
+                    if inside[i] {
+                        seg = n;
+                    }
+                    let v = PV::Edge { k: i as u8, plane };
+                    (ids[n], attrs[n]) = self.vertex(out, ctx, v, orig, comp)?;
+                    n += 1;
+                }
+            }
+            let points = ids.map(|i| out.pool.position(i, welded));
+            let mut push = |[i, j, k]: [usize; 3]| {
+                out.surf.push(SurfTri {
+                    cell: c,
+                    comp,
+                    source: ctx.t,
+                    v: [ids[i], ids[j], ids[k]],
+                    attr: out.surf_attrs.len() as u32,
+                });
+                out.surf_attrs.push([attrs[i], attrs[j], attrs[k]]);
+            };
+            if n == 3 {
+                push([0, 1, 2]);
+            } else {
+                let (ear, rest) = quad_ears(&points, tri_normal);
+                push(ear);
+                push(rest);
+            }
+            let face = cell.plane_faces[k as usize].faces[0].0;
+            if self.cx.faces[face as usize].front == c {
+                out.segs.push((
+                    face,
+                    Seg {
+                        from: ids[seg],
+                        to: ids[next_corner(seg, n)],
+                        comp,
+                    },
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -1512,6 +1641,45 @@ fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
 
 /// The index after `i` around a polygon of `n` corners (a compare, not a division).
 #[inline(always)]
+/// One Sutherland–Hodgman step: polygon `pv` (edges on `sup`) keeps its vertices marked
+/// `inside`, with a new vertex where an edge crosses `plane` (the `k`-th of the cell).
+fn keep_inside(
+    pv: &mut Vec<PV>,
+    sup: &mut Vec<Sup>,
+    inside: &[bool],
+    plane: u32,
+    k: u32,
+    npv: &mut Vec<PV>,
+    nsup: &mut Vec<Sup>,
+) {
+    let n = pv.len();
+    npv.clear();
+    nsup.clear();
+    for i in 0..n {
+        let j = next_corner(i, n);
+        let x = || match sup[i] {
+            Sup::Edge(k) => PV::Edge { k, plane },
+            Sup::Plane(p, _) => PV::Tri {
+                p: p.min(plane),
+                q: p.max(plane),
+            },
+        };
+        if inside[i] {
+            npv.push(pv[i]);
+            nsup.push(sup[i]);
+            if !inside[j] {
+                npv.push(x());
+                nsup.push(Sup::Plane(plane, k));
+            }
+        } else if inside[j] {
+            npv.push(x());
+            nsup.push(sup[i]);
+        }
+    }
+    std::mem::swap(pv, npv);
+    std::mem::swap(sup, nsup);
+}
+
 fn next_corner(i: usize, n: usize) -> usize {
     if i + 1 == n {
         0
@@ -1533,6 +1701,27 @@ fn cross_f(a: &IPlane, b: &IPlane) -> [f64; 3] {
     ]
 }
 
+/// [`convex_ears`] of a quadrilateral: the ear at its first corner of largest positive
+/// area (the first corner when none is positive), and the triangle left.
+#[inline(always)]
+fn quad_ears(p: &[DVec3; 4], normal: DVec3) -> ([usize; 3], [usize; 3]) {
+    let (mut best, mut best_area) = (0, 0.0);
+    for k in 0..4 {
+        let (a, b, c) = ((k + 3) % 4, k, (k + 1) % 4);
+        let area = (p[b] - p[a]).cross(p[c] - p[a]).dot(normal);
+        if area > best_area {
+            best_area = area;
+            best = k;
+        }
+    }
+    match best {
+        0 => ([3, 0, 1], [1, 2, 3]),
+        1 => ([0, 1, 2], [0, 2, 3]),
+        2 => ([1, 2, 3], [0, 1, 3]),
+        _ => ([2, 3, 0], [0, 1, 2]),
+    }
+}
+
 /// Triangulates a convex polygon by cutting ears at strictly convex corners, so collinear
 /// points on its edges never make zero-area triangles. Replaces `out`; `idx` is scratch.
 fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: &mut Vec<usize>) {
@@ -1540,6 +1729,11 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
     let n = points.len();
     if n == 3 {
         out.push([0, 1, 2]);
+        return;
+    }
+    if n == 4 {
+        let (ear, rest) = quad_ears(&[points[0], points[1], points[2], points[3]], normal);
+        out.extend_from_slice(&[ear, rest]);
         return;
     }
     idx.clear();
