@@ -803,6 +803,17 @@ impl GroupMesh {
         if pa == pb && pb == pc && uf[pa as usize] == pa {
             return;
         }
+        // Next most often: two corners hang from one root and the third from another
+        // (a corner new to the group is its own root): one union of the two roots, as the
+        // finds below would make it.
+        for (p, q, x) in [(pa, pb, pc), (pb, pc, pa), (pc, pa, pb)] {
+            if p == q && uf[p as usize] == p && uf[x as usize] == x {
+                let (lo, hi) = (p.min(x), p.max(x));
+                uf[hi as usize] = lo;
+                self.pieces -= 1;
+                return;
+            }
+        }
         let mut r0 = find(uf, a);
         for x in [b, c] {
             let r = find(uf, x);
