@@ -474,6 +474,47 @@ enum CapOutcome {
     Inconsistent,
 }
 
+/// Edges up to which [`chain_loops`] scans for the next edge rather than sorting.
+const SMALL_CHAIN: usize = 24;
+
+/// [`chain_loops`] for a few edges: the same loops, each next edge found by a scan. A
+/// walk can only stop at its start when the edges are balanced (each vertex reached has
+/// an unused edge out), and every walk stopping there makes them balanced, so that is
+/// the test.
+fn chain_small(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
+    let n = edges.len();
+    let (used, loops) = (&mut sc.used, &mut sc.loops);
+    used.clear();
+    used.resize(n, false);
+    let mut count = 0;
+    for start in 0..n {
+        if used[start] {
+            continue;
+        }
+        if loops.len() == count {
+            loops.push(Vec::new());
+        }
+        let lp = &mut loops[count];
+        lp.clear();
+        let mut e = start;
+        loop {
+            used[e] = true;
+            lp.push(edges[e].0);
+            let next = edges[e].1;
+            match (0..n).find(|&i| !used[i] && edges[i].0 == next) {
+                Some(i) => e = i,
+                None if next == edges[start].0 => break,
+                None => return None,
+            }
+        }
+        // A back-and-forth pair encloses nothing.
+        if lp.len() >= 3 {
+            count += 1;
+        }
+    }
+    Some(count)
+}
+
 /// Buffers of [`chain_loops`], kept between caps.
 #[derive(Default)]
 struct ChainScratch {
@@ -494,6 +535,15 @@ struct ChainScratch {
 /// unused edge and every step takes the lowest unused edge of its origin, each origin's
 /// edges are used in that order, so a cursor per origin finds the next one.
 fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
+    if edges.len() <= SMALL_CHAIN {
+        chain_small(edges, sc)
+    } else {
+        chain_sorted(edges, sc)
+    }
+}
+
+/// [`chain_loops`] through the sorted list of edges by origin.
+fn chain_sorted(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
     let n = edges.len();
     let ChainScratch {
         by_from,
@@ -560,4 +610,38 @@ fn chain_loops(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
         }
     }
     Some(count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{chain_small, chain_sorted, ChainScratch};
+
+    proptest::proptest! {
+        /// Closed walks over a few vertices (with back-and-forth pairs and repeated
+        /// vertices), shuffled, with or without one stray edge: the scan finds the same
+        /// loops as the sorted list, or refuses the same unbalanced sets.
+        #[test]
+        fn small_chains_match_sorted_chains(
+            walks in proptest::collection::vec(proptest::collection::vec(0u32..12, 2..24), 1..4),
+            stray in proptest::option::of((0u32..12, 0u32..12)),
+            keys in proptest::collection::vec(0u32..1000, 80),
+        ) {
+            let mut edges: Vec<(u32, u32)> = Vec::new();
+            for w in &walks {
+                for k in 0..w.len() {
+                    edges.push((w[k], w[(k + 1) % w.len()]));
+                }
+            }
+            edges.extend(stray);
+            let mut order: Vec<usize> = (0..edges.len()).collect();
+            order.sort_by_key(|&i| keys[i % keys.len()] ^ i as u32);
+            let edges: Vec<(u32, u32)> = order.iter().map(|&i| edges[i]).collect();
+            let (mut a, mut b) = (ChainScratch::default(), ChainScratch::default());
+            let (na, nb) = (chain_small(&edges, &mut a), chain_sorted(&edges, &mut b));
+            proptest::prop_assert_eq!(na, nb);
+            if let Some(n) = na {
+                proptest::prop_assert_eq!(&a.loops[..n], &b.loops[..n]);
+            }
+        }
+    }
 }
