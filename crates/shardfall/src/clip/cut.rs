@@ -1378,6 +1378,9 @@ impl<'a> Cut<'a> {
             let [a, b, cc] = ctx.w.map(|v| welded[v as usize]);
             (b - a).cross(cc - a)
         };
+        // The two points where the plane crosses triangle edges, by edge: made for the
+        // first cell, the same for the second.
+        let mut crossing: [Option<(u32, Attr)>; 3] = [None; 3];
         for (c, k, inside) in two {
             let cell = &self.cx.cells[c as usize];
             let plane = cell.planes[k as usize].plane;
@@ -1393,12 +1396,18 @@ impl<'a> Cut<'a> {
                     if inside[i] {
                         seg = n;
                     }
-                    let v = PV::Edge { k: i as u8, plane };
-                    (ids[n], attrs[n]) = self.vertex(out, ctx, v, orig, comp)?;
+                    (ids[n], attrs[n]) = match crossing[i] {
+                        Some(made) => made,
+                        None => {
+                            let v = PV::Edge { k: i as u8, plane };
+                            let made = self.vertex(out, ctx, v, orig, comp)?;
+                            crossing[i] = Some(made);
+                            made
+                        }
+                    };
                     n += 1;
                 }
             }
-            let points = ids.map(|i| out.pool.position(i, welded));
             let mut push = |[i, j, k]: [usize; 3]| {
                 out.surf.push(SurfTri {
                     cell: c,
@@ -1412,6 +1421,7 @@ impl<'a> Cut<'a> {
             if n == 3 {
                 push([0, 1, 2]);
             } else {
+                let points = ids.map(|i| out.pool.position(i, welded));
                 let (ear, rest) = quad_ears(&points, tri_normal);
                 push(ear);
                 push(rest);
