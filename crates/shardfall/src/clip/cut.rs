@@ -255,6 +255,9 @@ pub(crate) struct Cut<'a> {
     pub crew: &'a Crew<'a>,
     pub grid: Vec<Coord>,
     pub vertex_cell: Vec<u32>,
+    /// Per welded vertex, from its location: a lower bound (grid units) on its distance to
+    /// every plane of its cell but one, and the index of that one among the cell's planes.
+    vertex_room: Vec<(f64, u32)>,
     pub comp_of_tri: &'a [u32],
     pub comps: usize,
     pub pool: Pool,
@@ -512,6 +515,7 @@ impl<'a> Cut<'a> {
             crew,
             grid,
             vertex_cell: Vec::new(),
+            vertex_room: Vec::new(),
             comp_of_tri,
             comps,
             pool: Pool::with_vertices(&topo.welded_positions, map, pos),
@@ -712,23 +716,35 @@ impl<'a> Cut<'a> {
     fn locate_all(&mut self) -> Result<(), FractureError> {
         let n = self.grid.len();
         let mut cells = std::mem::take(&mut self.vertex_cell);
+        let mut rooms = std::mem::take(&mut self.vertex_room);
         cells.clear();
         cells.resize(n, 0);
+        rooms.clear();
+        rooms.resize(n, (0.0, 0));
         let this = &*self;
-        let run = |start: usize, out: &mut [u32]| this.locate_run(start, out);
+        let run = |start: usize, out: &mut [u32], rooms: &mut [(f64, u32)]| {
+            this.locate_run(start, out, rooms)
+        };
         let threads = self.crew.members();
         let result = if n >= 4096 && threads > 1 {
             let chunk = n.div_ceil(threads * RUNS_PER_THREAD).max(1);
-            let jobs: Vec<(usize, &mut [u32])> = cells.chunks_mut(chunk).enumerate().collect();
-            let results = self.crew.map(jobs, |_, (k, out)| run(k * chunk, out));
+            let jobs: Vec<(usize, (&mut [u32], &mut [(f64, u32)]))> = cells
+                .chunks_mut(chunk)
+                .zip(rooms.chunks_mut(chunk))
+                .enumerate()
+                .collect();
+            let results = self
+                .crew
+                .map(jobs, |_, (k, (out, rooms))| run(k * chunk, out, rooms));
             results
                 .into_iter()
                 .collect::<Result<Vec<()>, _>>()
                 .map(|_| ())
         } else {
-            run(0, &mut cells)
+            run(0, &mut cells, &mut rooms)
         };
         self.vertex_cell = cells;
+        self.vertex_room = rooms;
         result
     }
 
@@ -738,15 +754,22 @@ impl<'a> Cut<'a> {
     /// previous vertex's cell) also gives the [`Room`] around that vertex, the anchor: a
     /// vertex closer to the anchor than every plane of its cell is in that cell without a
     /// plane test; one closer than every plane but the nearest needs that plane's test
-    /// alone.
-    fn locate_run(&self, start: usize, out: &mut [u32]) -> Result<(), FractureError> {
+    /// alone. Each vertex's own room to every plane but the anchor's nearest (the
+    /// anchor's, less the distance between them) goes to `rooms`.
+    fn locate_run(
+        &self,
+        start: usize,
+        out: &mut [u32],
+        rooms: &mut [(f64, u32)],
+    ) -> Result<(), FractureError> {
         let (mut anchor, mut cell, mut room) = ([0f64; 3], 0u32, Room::NONE);
-        for (slot, x) in out.iter_mut().zip(&self.grid[start..]) {
+        for ((slot, own), x) in out.iter_mut().zip(rooms).zip(&self.grid[start..]) {
             let xf = x.map(|c| c as f64);
             let d = [0, 1, 2].map(|i| xf[i] - anchor[i]);
             let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() * GROW;
             if dist < room.near {
                 *slot = cell;
+                *own = (room.far - dist, room.plane as u32);
                 continue;
             }
             if dist < room.far {
@@ -754,12 +777,14 @@ impl<'a> Cut<'a> {
                     self.cell_f64[self.cell_off[cell as usize] as usize + room.plane];
                 if a * xf[0] + b * xf[1] + c * xf[2] + d < -err {
                     *slot = cell;
+                    *own = (room.far - dist, room.plane as u32);
                     continue;
                 }
             }
             let (c, r) = self.locate(x, cell)?;
             (anchor, cell, room) = (xf, c, r);
             *slot = c;
+            *own = (r.far, r.plane as u32);
         }
         Ok(())
     }
@@ -1022,6 +1047,22 @@ impl<'a> Cut<'a> {
         }
         let base = self.cell_off[c as usize] as usize;
         let planes = &self.cell_f64[base..base + cell.planes.len()];
+        // A corner in the cell farther from every plane but one than the ball is across
+        // (each point of the ball is within twice its radius of the corner): that one
+        // plane alone can cross the triangle.
+        let reach = 2.0 * ctx.ball_r * GROW;
+        for &v in &ctx.w {
+            let (room, k) = self.vertex_room[v as usize];
+            if self.vertex_cell[v as usize] == c && reach < room {
+                let [a, b, cc, d, err, _] = planes[k as usize];
+                let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
+                let inside = v.map(|x| x < 0.0);
+                if v.iter().any(|x| x.abs() <= err) || inside == [true; 3] || inside == [false; 3] {
+                    return None;
+                }
+                return Some((k as usize, inside));
+            }
+        }
         let [c0, c1, c2] = ctx.ball;
         let r = ctx.ball_r;
         let mut found = None;
