@@ -728,7 +728,7 @@ impl<'a> Cut<'a> {
         let threads = self.crew.members();
         let result = if n >= 4096 && threads > 1 {
             let chunk = n.div_ceil(threads * RUNS_PER_THREAD).max(1);
-            let jobs: Vec<(usize, (&mut [u32], &mut [(f64, u32)]))> = cells
+            let jobs: Vec<_> = cells
                 .chunks_mut(chunk)
                 .zip(rooms.chunks_mut(chunk))
                 .enumerate()
