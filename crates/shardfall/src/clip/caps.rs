@@ -483,7 +483,34 @@ const SMALL_CHAIN: usize = 24;
 /// the test.
 fn chain_small(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
     let n = edges.len();
-    let (used, loops) = (&mut sc.used, &mut sc.loops);
+    walk_loops(
+        edges,
+        &mut sc.used,
+        &mut sc.loops,
+        |used, step| match step {
+            Step::Start(_) => None,
+            Step::From(v) => (0..n).find(|&i| !used[i] && edges[i].0 == v),
+        },
+    )
+}
+
+/// What [`walk_loops`] asks of its next-edge rule.
+enum Step {
+    /// Edge `e` starts a loop (the lowest unused edge).
+    Start(usize),
+    /// The lowest unused edge out of this vertex, if any.
+    From(u32),
+}
+
+/// The loops of `edges` into `loops`, each from the lowest unused edge, each step along
+/// the edge `next` gives (see [`Step`]); `None` when a walk stops anywhere but at its start.
+fn walk_loops(
+    edges: &[(u32, u32)],
+    used: &mut Vec<bool>,
+    loops: &mut Vec<Vec<u32>>,
+    mut next: impl FnMut(&[bool], Step) -> Option<usize>,
+) -> Option<usize> {
+    let n = edges.len();
     used.clear();
     used.resize(n, false);
     let mut count = 0;
@@ -491,6 +518,7 @@ fn chain_small(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
         if used[start] {
             continue;
         }
+        next(used, Step::Start(start));
         if loops.len() == count {
             loops.push(Vec::new());
         }
@@ -500,10 +528,10 @@ fn chain_small(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
         loop {
             used[e] = true;
             lp.push(edges[e].0);
-            let next = edges[e].1;
-            match (0..n).find(|&i| !used[i] && edges[i].0 == next) {
+            let to = edges[e].1;
+            match next(used, Step::From(to)) {
                 Some(i) => e = i,
-                None if next == edges[start].0 => break,
+                None if to == edges[start].0 => break,
                 None => return None,
             }
         }
@@ -573,43 +601,24 @@ fn chain_sorted(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
     cursor.clear();
     cursor.extend(0..n as u32);
     let run_of = |v: u32| by_from.partition_point(|&k| origin(k) < v);
-    used.clear();
-    used.resize(n, false);
-    let mut count = 0;
-    for start in 0..n {
-        if used[start] {
-            continue;
-        }
+    walk_loops(edges, used, loops, |_, step| match step {
         // The lowest unused edge: first unused of its origin's run.
-        cursor[run_of(edges[start].0)] += 1;
-        if loops.len() == count {
-            loops.push(Vec::new());
+        Step::Start(e) => {
+            cursor[run_of(edges[e].0)] += 1;
+            None
         }
-        let lp = &mut loops[count];
-        lp.clear();
-        let mut e = start;
-        loop {
-            used[e] = true;
-            lp.push(edges[e].0);
-            let next = edges[e].1;
-            let r = run_of(next);
-            let Some(&c) = cursor.get(r) else {
-                break;
-            };
+        Step::From(v) => {
+            let r = run_of(v);
+            let c = *cursor.get(r)?;
             match by_from.get(c as usize) {
-                Some(&k) if origin(k) == next => {
+                Some(&k) if origin(k) == v => {
                     cursor[r] = c + 1;
-                    e = (k & 0xffff_ffff) as usize;
+                    Some((k & 0xffff_ffff) as usize)
                 }
-                _ => break,
+                _ => None,
             }
         }
-        // A back-and-forth pair encloses nothing.
-        if lp.len() >= 3 {
-            count += 1;
-        }
-    }
-    Some(count)
+    })
 }
 
 #[cfg(test)]

@@ -318,6 +318,20 @@ pub(crate) struct Sink {
 }
 
 impl Sink {
+    /// Adds a piece of source triangle `source` in `cell` (of component `comp`) on pool
+    /// vertices `v`, with its corners' attributes.
+    #[inline(always)]
+    fn piece(&mut self, (cell, comp, source): (u32, u32, u32), v: [u32; 3], attrs: [Attr; 3]) {
+        self.surf.push(SurfTri {
+            cell,
+            comp,
+            source,
+            v,
+            attr: self.surf_attrs.len() as u32,
+        });
+        self.surf_attrs.push(attrs);
+    }
+
     /// Clears a (reused) sink for a worker whose new vertices are numbered from `base`.
     fn reset_worker(&mut self, base: usize) {
         self.pool = Pool::worker(base, std::mem::take(&mut self.pool));
@@ -1352,14 +1366,11 @@ impl<'a> Cut<'a> {
         let mut ears = std::mem::take(&mut sc.ears);
         convex_ears(&points, tri_normal, &mut ears, &mut sc.ear_idx);
         for &[i, j, k] in &ears {
-            out.surf.push(SurfTri {
-                cell: c,
-                comp,
-                source: ctx.t,
-                v: [ids[i], ids[j], ids[k]],
-                attr: out.surf_attrs.len() as u32,
-            });
-            out.surf_attrs.push([attrs[i], attrs[j], attrs[k]]);
+            out.piece(
+                (c, comp, ctx.t),
+                [ids[i], ids[j], ids[k]],
+                [attrs[i], attrs[j], attrs[k]],
+            );
         }
         sc.ears = ears;
         // Cut segments, recorded by the face's front cell.
@@ -1449,23 +1460,19 @@ impl<'a> Cut<'a> {
                     n += 1;
                 }
             }
-            let mut push = |[i, j, k]: [usize; 3]| {
-                out.surf.push(SurfTri {
-                    cell: c,
-                    comp,
-                    source: ctx.t,
-                    v: [ids[i], ids[j], ids[k]],
-                    attr: out.surf_attrs.len() as u32,
-                });
-                out.surf_attrs.push([attrs[i], attrs[j], attrs[k]]);
-            };
-            if n == 3 {
-                push([0, 1, 2]);
+            let ears = if n == 3 {
+                [[0, 1, 2], [0; 3]]
             } else {
                 let points = ids.map(|i| out.pool.position(i, welded));
                 let (ear, rest) = quad_ears(&points, tri_normal);
-                push(ear);
-                push(rest);
+                [ear, rest]
+            };
+            for &[i, j, k] in &ears[..n - 2] {
+                out.piece(
+                    (c, comp, ctx.t),
+                    [ids[i], ids[j], ids[k]],
+                    [attrs[i], attrs[j], attrs[k]],
+                );
             }
             let face = cell.plane_faces[k as usize].faces[0].0;
             if self.cx.faces[face as usize].front == c {
