@@ -27,7 +27,10 @@ Modes:
       `--prepared` (the mesh validated and analysed once, outside the timing, by
       `PreparedMesh`: what an engine blasting a loaded object pays per blast), and that
       with `--parallel` (`FractureOptions::parallel`: rayon's threads, as manifold3d
-      uses every core; the calling thread is one of the pool's).
+      uses every core; the calling thread is one of the pool's). Each run times those
+      modes and then manifold3d back to back; `ratio_*` in the JSON are the medians of
+      the runs' own ratios (manifold3d / shardfall), so a slow spell of the machine
+      meets both sides of a ratio.
 
 Cell planes: a plane with `neighbor = j >= 0` is taken as the perpendicular bisector
 of sites i and j (across the grain for wood: z dropped), which is what shardfall's
@@ -292,44 +295,49 @@ def bench(args):
                     report = json.loads(report_path.read_text())
                     ours.append(report["timings_ms"]["fracture"])
                     prep.append(report["timings_ms"].get("prepare", 0.0))
-                # The same cut in a warm process (complex cached, buffers grown), as a
-                # program that fractures more than once runs it; manifold3d below is
-                # timed warm too.
                 warm = None
                 warm_prepared = None
                 warm_parallel = None
                 timing = find_timing(cli)
-                if timing:
-                    # One process per mode and run (the modes interleaved, so each meets
-                    # the same machine), the median of the runs' medians: like
-                    # manifold3d's median of --runs below.
-                    modes = {
-                        "warm": [],
-                        # The mesh prepared once (`PreparedMesh`), then cut the same way.
-                        "--prepared": ["--prepared"],
-                        # The same on rayon's threads (`FractureOptions::parallel`):
-                        # manifold3d uses every core too.
-                        "--parallel": ["--prepared", "--parallel"],
-                    }
-                    medians = {mode: [] for mode in modes}
-                    for _ in range(args.runs):
-                        for mode, flags in modes.items():
-                            out = run([timing, path, str(cells), *flags])
-                            found = re.search(r"median ([0-9.]+) ms", out)
-                            if found:
-                                medians[mode].append(float(found.group(1)))
-                    pick = lambda m: statistics.median(medians[m]) if medians[m] else None
-                    warm = pick("warm")
-                    warm_prepared = pick("--prepared")
-                    warm_parallel = pick("--parallel")
+                # The same cut in a warm process (complex cached, buffers grown), as a
+                # program that fractures more than once runs it, one process per mode and
+                # run; manifold3d is timed warm too. Each run times every mode and then
+                # manifold3d, back to back, so that both meet the same machine: the
+                # ratios are the medians of the runs' own ratios (this host's speed swings
+                # by 2x within minutes), the times the medians of the runs.
+                modes = {
+                    "warm": [],
+                    # The mesh prepared once (`PreparedMesh`), then cut the same way.
+                    "--prepared": ["--prepared"],
+                    # The same on rayon's threads (`FractureOptions::parallel`):
+                    # manifold3d uses every core too.
+                    "--parallel": ["--prepared", "--parallel"],
+                }
+                medians = {mode: [] for mode in modes}
                 pattern = json.loads(pattern_path.read_text())
                 theirs = []
                 cpu = []
                 for _ in range(args.runs):
+                    for mode, flags in (modes.items() if timing else []):
+                        out = run([timing, path, str(cells), *flags])
+                        found = re.search(r"median ([0-9.]+) ms", out)
+                        medians[mode].append(float(found.group(1)) if found else None)
                     c0 = time.process_time()
                     _, _, seconds = cell_volumes(verts, faces, pattern, report["placement"])
                     cpu.append((time.process_time() - c0) / seconds)
                     theirs.append(seconds * 1e3)
+
+                def pick(mode):
+                    times = [t for t in medians[mode] if t is not None]
+                    return statistics.median(times) if times else None
+
+                def ratio(mode):
+                    per_run = [m / t for m, t in zip(theirs, medians[mode]) if t]
+                    return statistics.median(per_run) if per_run else None
+
+                warm = pick("warm")
+                warm_prepared = pick("--prepared")
+                warm_parallel = pick("--parallel")
                 row = {
                     "mesh": name,
                     "file": rel,
@@ -344,6 +352,10 @@ def bench(args):
                     "manifold3d_ms": statistics.median(theirs),
                     # CPU seconds per wall second: the cores manifold3d kept busy.
                     "manifold3d_cores": statistics.median(cpu),
+                    # Medians of the runs' own ratios (manifold3d / shardfall, back to back).
+                    "ratio_warm": ratio("warm"),
+                    "ratio_prepared": ratio("--prepared"),
+                    "ratio_parallel": ratio("--parallel"),
                     "runs": args.runs,
                 }
                 results.append(row)
