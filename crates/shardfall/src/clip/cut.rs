@@ -960,7 +960,7 @@ impl<'a> Cut<'a> {
             tri_points,
             edge_points,
         };
-        if let Some(two) = self.two_cells(&ctx, cells) {
+        if let Some(two) = self.two_cells(&ctx, cells).filter(|_| !walk_only()) {
             // The usual crossing: one plane splits the triangle between two cells. The
             // same polygons, in the same order, as the walk below makes of it.
             let result = self.emit_two(out, &mut ctx, two, comp, orig);
@@ -1697,10 +1697,27 @@ fn merge(out: &mut Sink, w: &mut Sink, base: usize, remap: &mut Vec<u32>) {
     out.clipped += w.clipped;
 }
 
-/// The index after `i` around a polygon of `n` corners (a compare, not a division).
+#[cfg(test)]
+thread_local! {
+    /// Tests only: every clipped triangle on this thread takes the cell walk, so that the
+    /// two-cell clip can be compared with it.
+    static WALK_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+#[cfg(test)]
+fn walk_only() -> bool {
+    WALK_ONLY.with(std::cell::Cell::get)
+}
+
+#[cfg(not(test))]
 #[inline(always)]
+fn walk_only() -> bool {
+    false
+}
+
 /// One Sutherland–Hodgman step: polygon `pv` (edges on `sup`) keeps its vertices marked
 /// `inside`, with a new vertex where an edge crosses `plane` (the `k`-th of the cell).
+#[inline(always)]
 fn keep_inside(
     pv: &mut Vec<PV>,
     sup: &mut Vec<Sup>,
@@ -1738,6 +1755,8 @@ fn keep_inside(
     std::mem::swap(sup, nsup);
 }
 
+/// The index after `i` around a polygon of `n` corners (a compare, not a division).
+#[inline(always)]
 fn next_corner(i: usize, n: usize) -> usize {
     if i + 1 == n {
         0
@@ -1825,6 +1844,49 @@ fn convex_ears(points: &[DVec3], normal: DVec3, out: &mut Vec<[usize; 3]>, idx: 
 #[cfg(test)]
 mod tests {
     use super::balanced_runs;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// The two-cell clip gives the cell walk's fragments bit for bit (positions,
+        /// attributes, triangles, mass properties, bonds), on spheres and boxes cut by
+        /// random concrete and wood patterns at random impacts and radii.
+        #[test]
+        fn two_cell_clip_gives_the_walks_bytes(
+            seed in 0u64..1_000_000,
+            cells in 2usize..120,
+            wood in proptest::bool::ANY,
+            sphere in proptest::bool::ANY,
+            at in proptest::array::uniform3(-0.6f64..0.6),
+            radius in 0.2f64..2.0,
+        ) {
+            use crate::clip::{FractureOptions, Fracturer};
+            use crate::pattern::{Pattern, SitePacking};
+            use crate::placement::Placement;
+            use glam::DVec3;
+            let mesh = if sphere {
+                crate::mesh::primitives::icosphere(3, 1.0)
+            } else {
+                crate::mesh::primitives::cuboid(DVec3::new(0.9, 0.5, 0.7))
+            };
+            let pattern = if wood {
+                Pattern::wood(cells, seed)
+            } else {
+                Pattern::concrete(cells, seed, SitePacking::Uniform)
+            }
+            .unwrap();
+            let placement = Placement::random(seed, DVec3::from(at), radius);
+            let cut = |walk: bool| {
+                super::WALK_ONLY.with(|w| w.set(walk));
+                let set = Fracturer::new()
+                    .fracture(&mesh, &pattern, &placement, &FractureOptions::default())
+                    .unwrap();
+                super::WALK_ONLY.with(|w| w.set(false));
+                // `f64`'s `Debug` is its shortest round trip: equal text, equal bits.
+                format!("{set:?}")
+            };
+            proptest::prop_assert!(cut(false) == cut(true));
+        }
+    }
 
     /// Runs cover every item once, in order, none empty, at most `k`, and no run
     /// holds more than its share plus one item.
