@@ -444,6 +444,21 @@ impl TriCtx {
         i
     }
 
+    /// Whether the triangle's ball is not wholly inside a row of [`Cut::cell_f64`] beyond
+    /// its error bound: only such a plane can change the polygon (see [`Cut::clip_into`]).
+    #[inline(always)]
+    fn ball_reaches(&self, &[a, b, c, d, err, norm]: &[f64; 6]) -> bool {
+        let [c0, c1, c2] = self.ball;
+        let ball_inside = a * c0 + b * c1 + c * c2 + d + (norm * self.ball_r + 3.0 * err) < 0.0;
+        !ball_inside
+    }
+
+    /// A row of [`Cut::cell_f64`] evaluated at the three corners in `f64`.
+    #[inline(always)]
+    fn corner_values(&self, &[a, b, c, d, _, _]: &[f64; 6]) -> [f64; 3] {
+        self.xf.map(|x| a * x[0] + b * x[1] + c * x[2] + d)
+    }
+
     fn vals(&mut self, cx: &Complex, plane: u32) -> PlaneVals {
         let i = self.slot(cx, plane);
         self.vals[i]
@@ -1068,8 +1083,8 @@ impl<'a> Cut<'a> {
         for &v in &ctx.w {
             let (room, k) = self.vertex_room[v as usize];
             if self.vertex_cell[v as usize] == c && reach < room {
-                let [a, b, cc, d, err, _] = planes[k as usize];
-                let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
+                let err = planes[k as usize][4];
+                let v = ctx.corner_values(&planes[k as usize]);
                 let inside = v.map(|x| x < 0.0);
                 if v.iter().any(|x| x.abs() <= err) || inside == [true; 3] || inside == [false; 3] {
                     return None;
@@ -1077,17 +1092,13 @@ impl<'a> Cut<'a> {
                 return Some((k as usize, inside));
             }
         }
-        let [c0, c1, c2] = ctx.ball;
-        let r = ctx.ball_r;
         let mut found = None;
         let mut next = 0;
-        while let Some(skipped) = planes[next..].iter().position(|&[a, b, cc, d, err, norm]| {
-            a * c0 + b * c1 + cc * c2 + d + (norm * r + 3.0 * err) >= 0.0
-        }) {
+        while let Some(skipped) = planes[next..].iter().position(|p| ctx.ball_reaches(p)) {
             let k = next + skipped;
             next = k + 1;
-            let [a, b, cc, d, err, _] = planes[k];
-            let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
+            let err = planes[k][4];
+            let v = ctx.corner_values(&planes[k]);
             if v[0] < -err && v[1] < -err && v[2] < -err {
                 continue;
             }
@@ -1200,10 +1211,7 @@ impl<'a> Cut<'a> {
         let [c0, c1, c2] = ctx.ball;
         let r = ctx.ball_r;
         let mut next = 0;
-        while let Some(skipped) = planes[next..].iter().position(|&[a, b, cc, d, err, norm]| {
-            let ball_inside = a * c0 + b * c1 + cc * c2 + d + (norm * r + 3.0 * err) < 0.0;
-            !ball_inside
-        }) {
+        while let Some(skipped) = planes[next..].iter().position(|p| ctx.ball_reaches(p)) {
             let k = next + skipped;
             next = k + 1;
             let cp = &cell.planes[k];
@@ -1213,7 +1221,7 @@ impl<'a> Cut<'a> {
             if vc - reach > 0.0 {
                 return Ok(false);
             }
-            let v = ctx.xf.map(|x| a * x[0] + b * x[1] + cc * x[2] + d);
+            let v = ctx.corner_values(&planes[k]);
             if v[0] < -err && v[1] < -err && v[2] < -err {
                 continue;
             }

@@ -15,8 +15,8 @@ pub(crate) struct Components<'a> {
     pub hi: Vec<DVec3>,
     /// Each component's first triangle (`usize::MAX`: none).
     pub first: Vec<usize>,
-    /// Each triangle's component (`count` for none).
-    keys: Vec<u32>,
+    /// Each triangle's component (`u32::MAX` for none).
+    comp: &'a [u32],
     /// `(start, order)`: `order[start[k]..start[k + 1]]` are the triangles of component
     /// `k`, ascending; made on the first winding number asked for.
     by_comp: std::cell::OnceCell<(Vec<usize>, Vec<u32>)>,
@@ -25,17 +25,20 @@ pub(crate) struct Components<'a> {
 impl<'a> Components<'a> {
     /// The measures of the `count` components of `tris` on `pos`; `comp` gives each
     /// triangle's component, `u32::MAX` for a triangle that belongs to none.
-    pub(crate) fn of(tris: &'a [[u32; 3]], pos: &'a [DVec3], comp: &[u32], count: usize) -> Self {
+    pub(crate) fn of(
+        tris: &'a [[u32; 3]],
+        pos: &'a [DVec3],
+        comp: &'a [u32],
+        count: usize,
+    ) -> Self {
         let mut origin: Vec<Option<DVec3>> = vec![None; count];
         let mut six_volume = vec![0.0f64; count];
         let mut lo = vec![DVec3::INFINITY; count];
         let mut hi = vec![DVec3::NEG_INFINITY; count];
         let mut first = vec![usize::MAX; count];
-        // Dropped triangles go to an extra bucket that is never read.
-        let keys: Vec<u32> = comp.iter().map(|&k| k.min(count as u32)).collect();
-        for (t, &k) in keys.iter().enumerate() {
+        for (t, &k) in comp.iter().enumerate() {
             let k = k as usize;
-            if k == count {
+            if k >= count {
                 continue;
             }
             let [pa, pb, pc] = tris[t].map(|i| pos[i as usize]);
@@ -54,7 +57,7 @@ impl<'a> Components<'a> {
             lo,
             hi,
             first,
-            keys,
+            comp,
             by_comp: std::cell::OnceCell::new(),
         }
     }
@@ -72,9 +75,12 @@ impl<'a> Components<'a> {
 
     /// Winding number of component `k` at `p`, by solid angles.
     pub(crate) fn winding(&self, k: usize, p: DVec3) -> f64 {
-        let (start, order) = self
-            .by_comp
-            .get_or_init(|| crate::math::buckets::by_key(&self.keys, self.six_volume.len() + 1));
+        let (start, order) = self.by_comp.get_or_init(|| {
+            // Triangles of no component go to an extra bucket that is never read.
+            let count = self.six_volume.len();
+            let keys: Vec<u32> = self.comp.iter().map(|&k| k.min(count as u32)).collect();
+            crate::math::buckets::by_key(&keys, count + 1)
+        });
         let mut sum = 0.0;
         for &t in &order[start[k]..start[k + 1]] {
             let [a, b, c] = self.tris[t as usize].map(|i| self.pos[i as usize]);
