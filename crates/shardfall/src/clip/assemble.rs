@@ -496,7 +496,7 @@ impl Cut<'_> {
                 // A triangle copied whole: original corners only (welded vertices are
                 // their own pool vertices).
                 let t = (e & !WHOLE_BIT) as usize;
-                let orig = src.indices[t];
+                let orig = self.corners[t];
                 let v = topo.triangles[t];
                 let (src_ids, src_v) = (&orig, &v);
                 let mut corner =
@@ -577,7 +577,7 @@ impl Cut<'_> {
         let stamp = g.stamp;
         let attrs = self.surf_attrs[t.attr as usize];
         // The source triangle's corners, which `Attr::Bary` weighs.
-        let corners = src.indices[t.source as usize];
+        let corners = self.corners[t.source as usize];
         let mut tri = [0u32; 3];
         for k in 0..3 {
             let pool = t.v[k];

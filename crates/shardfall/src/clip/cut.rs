@@ -259,6 +259,10 @@ pub(crate) struct Cut<'a> {
     /// every plane of its cell but one, and the index of that one among the cell's planes.
     vertex_room: Vec<(f64, u32)>,
     pub comp_of_tri: &'a [u32],
+    /// The mesh's triangles over the input vertices whose attributes they take: its own
+    /// corners, or each vertex replaced by the first welded to it with the same attributes
+    /// (so that fragments share one output vertex there).
+    pub corners: &'a [[u32; 3]],
     pub comps: usize,
     pub pool: Pool,
     /// Per input triangle: its cell when all three corners lie in one (it lies wholly
@@ -471,7 +475,7 @@ impl<'a> Cut<'a> {
         cx: &'a Complex,
         mesh: &'a Mesh,
         topo: &'a Topology,
-        (comps, comp_of_tri): (usize, &'a [u32]),
+        (comps, comp_of_tri, corners): (usize, &'a [u32], &'a [[u32; 3]]),
         grid: Vec<Coord>,
         placement: &'a Placement,
         options: &'a FractureOptions,
@@ -546,6 +550,7 @@ impl<'a> Cut<'a> {
             vertex_cell: Vec::new(),
             vertex_room: Vec::new(),
             comp_of_tri,
+            corners,
             comps,
             pool: Pool::with_vertices(&topo.welded_positions, map, pos),
             tri_cell,
@@ -929,7 +934,7 @@ impl<'a> Cut<'a> {
         comp: u32,
         cells: [u32; 3],
     ) -> Result<(), FractureError> {
-        let orig = self.mesh.indices[t as usize];
+        let orig = self.corners[t as usize];
         out.clipped += 1;
         let mut sc = out.scratch.take().unwrap_or_default();
         let x = w.map(|v| self.grid[v as usize]);

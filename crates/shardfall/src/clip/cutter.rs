@@ -310,7 +310,7 @@ impl Fracturer {
         };
         let t2 = std::time::Instant::now();
         let complex = self.complex_for(pattern)?;
-        let closed = Closed::of(&topo, analysis);
+        let closed = Closed::of(mesh, &topo, analysis);
         self.cut(
             &complex,
             mesh,
@@ -396,7 +396,8 @@ impl Fracturer {
         crew: &Crew,
         [t0, t1, t2]: [std::time::Instant; 3],
     ) -> Result<FragmentSet, FractureError> {
-        let components = (closed.count, &closed.comp_of_tri[..]);
+        let corners = closed.corners.as_deref().unwrap_or(&mesh.indices);
+        let components = (closed.count, &closed.comp_of_tri[..], corners);
         let mut cut = Cut::new(
             complex,
             mesh,
@@ -490,6 +491,10 @@ struct Closed {
     count: usize,
     comp_of_tri: Vec<u32>,
     reversed: usize,
+    /// The triangles' corners with each input vertex replaced by the first one welded to
+    /// it that carries the same attributes (see [`shared_corners`]); `None` when that
+    /// changes nothing.
+    corners: Option<Vec<[u32; 3]>>,
 }
 
 impl std::fmt::Debug for Closed {
@@ -502,7 +507,7 @@ impl std::fmt::Debug for Closed {
 }
 
 impl Closed {
-    fn of(topo: &Topology, analysis: crate::mesh::ClosedAnalysis) -> Closed {
+    fn of(mesh: &Mesh, topo: &Topology, analysis: crate::mesh::ClosedAnalysis) -> Closed {
         let mut comp_of_tri = analysis.component;
         for &t in &analysis.reversed_pairs {
             comp_of_tri[t as usize] = super::cut::DROPPED;
@@ -512,8 +517,55 @@ impl Closed {
             count,
             comp_of_tri,
             reversed: analysis.reversed_pairs.len(),
+            corners: shared_corners(mesh, topo),
         }
     }
+}
+
+/// The triangles' corners with every input vertex replaced by the first input vertex
+/// welded to it (its lowest index) when the two carry the same normal and UV bits, or
+/// `None` when no corner changes. Such vertices are one point of the surface with one set
+/// of attributes (an STL's three fresh vertices per triangle, say): the fragments then
+/// share one output vertex there, as they share the input's own shared vertices.
+fn shared_corners(mesh: &Mesh, topo: &Topology) -> Option<Vec<[u32; 3]>> {
+    if topo.welded_positions.len() == mesh.positions.len() {
+        return None;
+    }
+    let same =
+        |a: usize, b: usize| {
+            let normals = mesh.normals.as_deref().is_none_or(|n| {
+                n[a].to_array().map(f32::to_bits) == n[b].to_array().map(f32::to_bits)
+            });
+            let uvs = mesh.uvs.as_deref().is_none_or(|u| {
+                u[a].to_array().map(f32::to_bits) == u[b].to_array().map(f32::to_bits)
+            });
+            normals && uvs
+        };
+    let mut first = vec![u32::MAX; topo.welded_positions.len()];
+    let mut changed = false;
+    let canon: Vec<u32> = topo
+        .weld
+        .iter()
+        .enumerate()
+        .map(|(o, &w)| {
+            let f = &mut first[w as usize];
+            if *f == u32::MAX {
+                *f = o as u32;
+                o as u32
+            } else if same(*f as usize, o) {
+                changed = true;
+                *f
+            } else {
+                o as u32
+            }
+        })
+        .collect();
+    changed.then(|| {
+        mesh.indices
+            .iter()
+            .map(|t| t.map(|o| canon[o as usize]))
+            .collect()
+    })
 }
 
 /// A mesh made ready to be fractured many times (an object loaded once and blasted
@@ -563,7 +615,7 @@ impl PreparedMesh {
         mesh.validate()?;
         let mesh = spatially_ordered(mesh);
         let topo = weld_exact(&mesh);
-        let closed = topo.closed_analysis().map(|a| Closed::of(&topo, a));
+        let closed = topo.closed_analysis().map(|a| Closed::of(&mesh, &topo, a));
         let separation = separation(&topo.welded_positions);
         Ok(PreparedMesh {
             mesh,
@@ -984,6 +1036,65 @@ fn grid_slot(g: &Coord, bits: u32) -> usize {
 mod tests {
     use super::{separation, spatial_order};
     use glam::DVec3;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
+        /// Input vertices at one point with the same attributes give one output vertex: a
+        /// triangle soup (three fresh vertices per triangle, as STL has it) fractures to
+        /// exactly the fragments of the same surface with its vertices shared (numbered by
+        /// first appearance, so that both weld to the same ids), one-shot and prepared.
+        #[test]
+        fn a_soup_fractures_as_its_shared_mesh(
+            seed in 0u64..1_000_000,
+            cells in 2usize..80,
+            wood in proptest::bool::ANY,
+            at in proptest::array::uniform3(-0.6f64..0.6),
+            radius in 0.2f64..2.0,
+        ) {
+            use crate::clip::{FractureOptions, Fracturer, PreparedMesh};
+            use crate::mesh::Mesh;
+            use crate::pattern::{Pattern, SitePacking};
+            use crate::placement::Placement;
+            let ico = crate::mesh::primitives::icosphere(3, 1.0);
+            let corners: Vec<DVec3> =
+                ico.indices.iter().flatten().map(|&i| ico.positions[i as usize]).collect();
+            let soup = Mesh::new(
+                corners.clone(),
+                (0..ico.indices.len() as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect(),
+            );
+            let mut ids = std::collections::HashMap::new();
+            let mut positions = Vec::new();
+            let index: Vec<u32> = corners
+                .iter()
+                .map(|p| {
+                    *ids.entry(p.to_array().map(f64::to_bits)).or_insert_with(|| {
+                        positions.push(*p);
+                        positions.len() as u32 - 1
+                    })
+                })
+                .collect();
+            let shared = Mesh::new(positions, index.chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
+            let pattern = if wood {
+                Pattern::wood(cells, seed)
+            } else {
+                Pattern::concrete(cells, seed, SitePacking::Uniform)
+            }
+            .unwrap();
+            let placement = Placement::random(seed, DVec3::from(at), radius);
+            let options = FractureOptions::default();
+            let cut = |m: &Mesh| {
+                let one = Fracturer::new().fracture(m, &pattern, &placement, &options).unwrap();
+                let prep = PreparedMesh::new(m).unwrap();
+                let two = Fracturer::new()
+                    .fracture_prepared(&prep, &pattern, &placement, &options)
+                    .unwrap();
+                (format!("{one:?}"), format!("{two:?}"))
+            };
+            let (a, b) = (cut(&soup), cut(&shared));
+            proptest::prop_assert!(a.0 == b.0, "one-shot");
+            proptest::prop_assert!(a.1 == b.1, "prepared");
+        }
+    }
 
     /// The Morton order is a permutation (for any input, NaN and a single point too) and
     /// follows the codes: on a 4 × 4 × 4 lattice, each octant's points come together,
