@@ -1873,21 +1873,13 @@ mod tests {
             radius in 0.2f64..2.0,
         ) {
             use crate::clip::{FractureOptions, Fracturer};
-            use crate::pattern::{Pattern, SitePacking};
-            use crate::placement::Placement;
             use glam::DVec3;
             let mesh = if sphere {
                 crate::mesh::primitives::icosphere(3, 1.0)
             } else {
                 crate::mesh::primitives::cuboid(DVec3::new(0.9, 0.5, 0.7))
             };
-            let pattern = if wood {
-                Pattern::wood(cells, seed)
-            } else {
-                Pattern::concrete(cells, seed, SitePacking::Uniform)
-            }
-            .unwrap();
-            let placement = Placement::random(seed, DVec3::from(at), radius);
+            let (pattern, placement) = crate::clip::random_case(seed, cells, wood, at, radius);
             let cut = |walk: bool| {
                 super::WALK_ONLY.with(|w| w.set(walk));
                 let set = Fracturer::new()

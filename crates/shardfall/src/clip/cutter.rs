@@ -1053,8 +1053,6 @@ mod tests {
         ) {
             use crate::clip::{FractureOptions, Fracturer, PreparedMesh};
             use crate::mesh::Mesh;
-            use crate::pattern::{Pattern, SitePacking};
-            use crate::placement::Placement;
             let ico = crate::mesh::primitives::icosphere(3, 1.0);
             let corners: Vec<DVec3> =
                 ico.indices.iter().flatten().map(|&i| ico.positions[i as usize]).collect();
@@ -1074,13 +1072,7 @@ mod tests {
                 })
                 .collect();
             let shared = Mesh::new(positions, index.chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
-            let pattern = if wood {
-                Pattern::wood(cells, seed)
-            } else {
-                Pattern::concrete(cells, seed, SitePacking::Uniform)
-            }
-            .unwrap();
-            let placement = Placement::random(seed, DVec3::from(at), radius);
+            let (pattern, placement) = crate::clip::random_case(seed, cells, wood, at, radius);
             let options = FractureOptions::default();
             let cut = |m: &Mesh| {
                 let one = Fracturer::new().fracture(m, &pattern, &placement, &options).unwrap();

@@ -18,3 +18,24 @@ pub(crate) mod triangulate;
 
 pub(crate) use cut::{FxHasher, FxMap};
 pub use cutter::{FractureError, FractureOptions, FractureStats, Fracturer, PreparedMesh};
+
+/// Tests only: the pattern (concrete with uniform sites, or wood) and placement of a
+/// random fracture case, as the cutter's proptests draw them.
+#[cfg(test)]
+pub(crate) fn random_case(
+    seed: u64,
+    cells: usize,
+    wood: bool,
+    at: [f64; 3],
+    radius: f64,
+) -> (crate::pattern::Pattern, crate::placement::Placement) {
+    use crate::pattern::{Pattern, SitePacking};
+    let pattern = if wood {
+        Pattern::wood(cells, seed)
+    } else {
+        Pattern::concrete(cells, seed, SitePacking::Uniform)
+    }
+    .unwrap();
+    let placement = crate::placement::Placement::random(seed, glam::DVec3::from(at), radius);
+    (pattern, placement)
+}
