@@ -19,7 +19,8 @@ Modes:
   manifold_compare.py --bench [--cli PATH] [--data DIR] [--out RESULTS.json]
       Times shardfall (the CLI's `timings_ms.fracture`, the cut with the pattern's complex
       built; `prepare` is reported beside it) and manifold3d on the
-      benchmark cases (see BENCH_MESHES and BENCH_CELLS), median of --runs runs,
+      benchmark cases (see BENCH_MESHES and BENCH_CELLS, or --case NAME=PATH for
+      others), median of --runs runs,
       and writes the results as JSON. When the `fracture_timing` example is built
       beside the CLI, the same cut in a warm process (median of 20 calls, complex
       cached; the median of --runs such processes) is timed too: manifold3d runs warm
@@ -270,7 +271,8 @@ def bench(args):
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for name, rel in BENCH_MESHES:
+        cases = [tuple(c.split("=", 1)) for c in args.case] if args.case else BENCH_MESHES
+        for name, rel in cases:
             if args.only and not any(o in name for o in args.only):
                 continue
             path = data / rel
@@ -295,9 +297,6 @@ def bench(args):
                     report = json.loads(report_path.read_text())
                     ours.append(report["timings_ms"]["fracture"])
                     prep.append(report["timings_ms"].get("prepare", 0.0))
-                warm = None
-                warm_prepared = None
-                warm_parallel = None
                 timing = find_timing(cli)
                 # The same cut in a warm process (complex cached, buffers grown), as a
                 # program that fractures more than once runs it, one process per mode and
@@ -394,7 +393,15 @@ def main():
     p.add_argument("--runs", type=int, default=3, help="runs per bench case (median)")
     p.add_argument("--only", action="append", help="bench only meshes whose name contains this (repeatable)")
     p.add_argument("--cells", type=int, action="append", help="bench only these cell counts (repeatable)")
+    p.add_argument(
+        "--case",
+        action="append",
+        metavar="NAME=PATH",
+        help="bench this mesh (PATH relative to --data) instead of the built-in cases (repeatable)",
+    )
     args = p.parse_args()
+    if any("=" not in c for c in args.case or []):
+        p.error("--case takes NAME=PATH, e.g. --case torus=meshes/torus_8700.stl")
     if args.bench:
         return bench(args)
     if not (args.mesh and args.pattern and args.report):

@@ -496,7 +496,7 @@ fn chain_small(edges: &[(u32, u32)], sc: &mut ChainScratch) -> Option<usize> {
 
 /// What [`walk_loops`] asks of its next-edge rule.
 enum Step {
-    /// Edge `e` starts a loop (the lowest unused edge).
+    /// Edge `e` starts a loop (the lowest unused edge); the rule's answer is not used.
     Start(usize),
     /// The lowest unused edge out of this vertex, if any.
     From(u32),
