@@ -395,14 +395,34 @@ impl Cut<'_> {
             }
             piece_of.push(root_piece[r]);
         }
+        // Each piece's mass integral from the group's vertex terms (about the group's
+        // origin, as for one piece), before anything else uses the scratch's terms.
+        let mut sums = vec![MassSums::default(); pieces as usize];
+        {
+            let local = &scratch.mass_local;
+            for (t, &p) in group.indices.iter().zip(&piece_of) {
+                let [a, b, c] = t.map(|x| local[x as usize]);
+                sums[p as usize].add(a, b, c);
+            }
+        }
         if pieces > 1 {
-            pieces = merge_cavities(&group.indices, &mut piece_of, pieces, &group.positions);
+            pieces = merge_cavities(&group.indices, &mut piece_of, &mut sums, &group.positions);
         }
         let split = group.split(&piece_of, pieces as usize, self.mesh);
+        let (origin, density) = (group.origin, self.options.density);
         let pieces = split
             .into_iter()
-            .map(|(mesh, bounds)| {
-                let mass = self.piece_mass(&mesh, bounds, scratch);
+            .zip(&sums)
+            .map(|((mesh, bounds), summed)| {
+                // As for one piece: a volume that may be rounding is decided about the
+                // bounds centre with that sum's own error bound.
+                let summed = summed.finish(origin, density);
+                let size = (bounds.1 - bounds.0).length();
+                let mass = if summed.volume.abs() < DUST * size * size * size {
+                    self.piece_mass(&mesh, bounds, scratch)
+                } else {
+                    Some(summed)
+                };
                 PieceOut {
                     mesh,
                     bounds,
@@ -846,14 +866,18 @@ impl GroupMesh {
         // Each vertex's number in its piece, and the pieces' sizes, first: every piece's
         // arrays are then made once at their size (growing them would reallocate, which
         // with glibc's allocator can wait on another thread's arena).
-        let mut remap = vec![u32::MAX; self.positions.len()];
+        let nv = self.positions.len();
+        let mut remap = vec![u32::MAX; nv];
+        // The piece of each vertex: its triangles' (connected through it, so one piece).
+        let mut vpiece = vec![0u32; nv];
         let mut sizes = vec![(0u32, 0u32); pieces];
-        for (i, t) in self.indices.iter().enumerate() {
-            let size = &mut sizes[piece_of[i] as usize];
+        for (t, &p) in self.indices.iter().zip(piece_of) {
+            let size = &mut sizes[p as usize];
             size.1 += 1;
             for &x in t {
                 if remap[x as usize] == u32::MAX {
                     remap[x as usize] = size.0;
+                    vpiece[x as usize] = p;
                     size.0 += 1;
                 }
             }
@@ -873,24 +897,27 @@ impl GroupMesh {
                 (mesh, (DVec3::INFINITY, DVec3::NEG_INFINITY))
             })
             .collect();
-        for (i, t) in self.indices.iter().enumerate() {
-            let (mesh, (lo, hi)) = &mut out[piece_of[i] as usize];
-            let tri = t.map(|x| remap[x as usize]);
-            for (&x, &v) in t.iter().zip(&tri) {
-                let (x, v) = (x as usize, v as usize);
-                let pos = self.positions[x];
-                mesh.positions[v] = pos;
-                *lo = lo.min(pos);
-                *hi = hi.max(pos);
-                if let Some(n) = &mut mesh.normals {
-                    n[v] = self.normals[x];
-                }
-                if let Some(u) = &mut mesh.uvs {
-                    u[v] = self.uvs[x];
-                }
+        // Each used vertex once, then the triangles.
+        for (x, (&v, &p)) in remap.iter().zip(&vpiece).enumerate() {
+            if v == u32::MAX {
+                continue;
             }
-            mesh.indices.push(tri);
-            mesh.surfaces.push(self.surfaces[i]);
+            let (mesh, (lo, hi)) = &mut out[p as usize];
+            let (v, pos) = (v as usize, self.positions[x]);
+            mesh.positions[v] = pos;
+            *lo = lo.min(pos);
+            *hi = hi.max(pos);
+            if let Some(n) = &mut mesh.normals {
+                n[v] = self.normals[x];
+            }
+            if let Some(u) = &mut mesh.uvs {
+                u[v] = self.uvs[x];
+            }
+        }
+        for ((t, &p), &surface) in self.indices.iter().zip(piece_of).zip(&self.surfaces) {
+            let mesh = &mut out[p as usize].0;
+            mesh.indices.push(t.map(|x| remap[x as usize]));
+            mesh.surfaces.push(surface);
         }
         out
     }
@@ -997,24 +1024,26 @@ fn interp_uv(mesh: &Mesh, attr: Attr, corners: [u32; 3]) -> Vec2 {
 
 /// Joins each piece of negative volume (the wall of a cavity that lies inside the cell
 /// without touching its faces) to the smallest piece of positive volume around it, so a
-/// fragment with a hollow is one fragment. Pieces are renumbered by first triangle; the
-/// new count is returned. Pieces that are all positive cost one volume pass.
-fn merge_cavities(tris: &[[u32; 3]], piece_of: &mut [u32], pieces: u32, pos: &[DVec3]) -> u32 {
-    let n = pieces as usize;
-    let mut origin: Vec<Option<DVec3>> = vec![None; n];
-    let mut volume = vec![0.0f64; n];
-    let mut first = vec![usize::MAX; n];
-    for (i, v) in tris.iter().enumerate() {
-        let k = piece_of[i] as usize;
-        let [a, b, c] = v.map(|x| pos[x as usize]);
-        let o = *origin[k].get_or_insert(a);
-        volume[k] += (a - o).dot((b - o).cross(c - o)) / 6.0;
-        if first[k] == usize::MAX {
-            first[k] = i;
-        }
-    }
+/// fragment with a hollow is one fragment. `sums` holds each piece's mass integral (all
+/// about one origin); pieces are renumbered by first triangle, their sums merged to
+/// match, and the new count is returned.
+fn merge_cavities(
+    tris: &[[u32; 3]],
+    piece_of: &mut [u32],
+    sums: &mut Vec<MassSums>,
+    pos: &[DVec3],
+) -> u32 {
+    let n = sums.len();
+    // Six times the volume: only signs and comparisons are used.
+    let volume: Vec<f64> = sums.iter().map(MassSums::volume6).collect();
     if volume.iter().all(|v| *v >= 0.0) {
-        return pieces;
+        return n as u32;
+    }
+    let mut first = vec![usize::MAX; n];
+    for (i, &k) in piece_of.iter().enumerate() {
+        if first[k as usize] == usize::MAX {
+            first[k as usize] = i;
+        }
     }
     let winding = |k: usize, p: DVec3| -> f64 {
         let mut sum = 0.0;
@@ -1026,7 +1055,7 @@ fn merge_cavities(tris: &[[u32; 3]], piece_of: &mut [u32], pieces: u32, pos: &[D
         }
         sum / (4.0 * std::f64::consts::PI)
     };
-    let mut target: Vec<u32> = (0..pieces).collect();
+    let mut target: Vec<u32> = (0..n as u32).collect();
     for cav in (0..n).filter(|&k| volume[k] < 0.0) {
         let [a, b, c] = tris[first[cav]].map(|x| pos[x as usize]);
         let p = (a + b + c) / 3.0;
@@ -1048,5 +1077,11 @@ fn merge_cavities(tris: &[[u32; 3]], piece_of: &mut [u32], pieces: u32, pos: &[D
         }
         *p = renumber[g];
     }
+    // Every piece has a triangle, so every target has its new number.
+    let mut merged = vec![MassSums::default(); next as usize];
+    for (k, s) in sums.iter().enumerate() {
+        merged[renumber[target[k] as usize] as usize].merge(s);
+    }
+    *sums = merged;
     next
 }
