@@ -264,12 +264,23 @@ impl Topology {
             start[v + 1] += start[v];
         }
         let mut out = vec![(0u32, 0u32); half_edges];
-        for (t, &tri) in self.triangles.iter().enumerate() {
-            if proper(tri) {
-                for c in 0..3 {
-                    let a = tri[c] as usize;
-                    start[a] -= 1;
-                    out[start[a] as usize] = (tri[(c + 1) % 3], 3 * t as u32 + c as u32);
+        let mut fill = |t: usize, [a, b, c]: [u32; 3]| {
+            let h = 3 * t as u32;
+            for (k, (from, to)) in [(a, b), (b, c), (c, a)].into_iter().enumerate() {
+                let s = &mut start[from as usize];
+                *s -= 1;
+                out[*s as usize] = (to, h + k as u32);
+            }
+        };
+        if half_edges == 3 * n {
+            // Every triangle proper (the usual case): no test per triangle.
+            for (t, &tri) in self.triangles.iter().enumerate() {
+                fill(t, tri);
+            }
+        } else {
+            for (t, &tri) in self.triangles.iter().enumerate() {
+                if proper(tri) {
+                    fill(t, tri);
                 }
             }
         }
