@@ -414,14 +414,16 @@ impl Cut<'_> {
             .into_iter()
             .zip(&sums)
             .map(|((mesh, bounds), summed)| {
-                // As for one piece: a volume that may be rounding is decided about the
-                // bounds centre with that sum's own error bound.
-                let summed = summed.finish(origin, density);
+                // The group's sums hold a piece as well as its own would when the group's
+                // origin is within the piece's size of it (always so for the piece of
+                // the group's first vertex); a piece farther off, and, as for one piece,
+                // a volume that may be rounding, are summed again about the bounds centre.
                 let size = (bounds.1 - bounds.0).length();
-                let mass = if summed.volume.abs() < DUST * size * size * size {
-                    self.piece_mass(&mesh, bounds, scratch)
-                } else {
-                    Some(summed)
+                let near = (bounds.0 + bounds.1 - 2.0 * origin).length() <= 2.0 * size;
+                let summed = near.then(|| summed.finish(origin, density));
+                let mass = match summed {
+                    Some(m) if m.volume.abs() >= DUST * size * size * size => Some(m),
+                    _ => self.piece_mass(&mesh, bounds, scratch),
                 };
                 PieceOut {
                     mesh,

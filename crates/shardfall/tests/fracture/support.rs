@@ -238,6 +238,35 @@ pub fn check_set(
                 f.mass.volume
             )));
         }
+        // Centre of mass and inertia, against this file's own integration of the mesh.
+        let density = options().density;
+        let (mv, centroid, inertia) = mass_moments(m, density);
+        let scale = v.max(size.powi(3));
+        if (f.mass.mass - f.mass.volume * density).abs() > SUM_TOL * density * scale {
+            return Err(at(format!(
+                "mass {} for volume {} at density {density}",
+                f.mass.mass, f.mass.volume
+            )));
+        }
+        // The centre is a first moment over the volume: looser for slivers.
+        let thin = scale / mv.abs().max(1e-3 * scale);
+        if (f.mass.centroid - centroid).length() > SUM_TOL * size * thin {
+            return Err(at(format!(
+                "centroid {} but the mesh's is {centroid}",
+                f.mass.centroid
+            )));
+        }
+        let di = f.mass.inertia - inertia;
+        let di = (0..3)
+            .map(|k| di.col(k).length_squared())
+            .sum::<f64>()
+            .sqrt();
+        if di > SUM_TOL * density * scale * size * size {
+            return Err(at(format!(
+                "inertia {:?} but the mesh's is {inertia:?}",
+                f.mass.inertia
+            )));
+        }
         let has_caps = m.surfaces.iter().any(|s| s.is_interior());
         if f.uncut == has_caps {
             return Err(at(format!("uncut = {} with caps = {has_caps}", f.uncut)));
@@ -505,6 +534,38 @@ pub fn fracture(
         .map_err(|e| format!("{name}: fracture failed: {e}"))
 }
 
+/// Volume, centre of mass and inertia tensor about it (world axes, for `density`) of a
+/// closed mesh: the signed tetrahedra from its bounds centre to each triangle, each with
+/// its own centroid and covariance (`V/20 · (Σ pᵢpᵢᵀ + s sᵀ)` over its corners relative
+/// to the apex, `s` their sum), the covariance moved to the centre of mass at the end.
+pub fn mass_moments(mesh: &Mesh, density: f64) -> (f64, DVec3, glam::DMat3) {
+    let Some((lo, hi)) = mesh.bounds() else {
+        return (0.0, DVec3::ZERO, glam::DMat3::ZERO);
+    };
+    let o = (lo + hi) * 0.5;
+    let (mut vol, mut first) = (0.0, DVec3::ZERO);
+    let mut cov = glam::DMat3::ZERO;
+    for t in 0..mesh.triangle_count() {
+        let [a, b, c] = mesh.triangle(t).map(|p| p - o);
+        let v = a.dot(b.cross(c)) / 6.0;
+        let s = a + b + c;
+        vol += v;
+        first += v * s / 4.0;
+        let outer = |p: DVec3| glam::DMat3::from_cols(p * p.x, p * p.y, p * p.z);
+        cov += (outer(a) + outer(b) + outer(c) + outer(s)) * (v / 20.0);
+    }
+    if vol == 0.0 {
+        return (0.0, o, glam::DMat3::ZERO);
+    }
+    let c = first / vol;
+    let outer = |p: DVec3| glam::DMat3::from_cols(p * p.x, p * p.y, p * p.z);
+    // About the centre of mass (parallel axis), then I = tr(C)·1 − C.
+    let cov = cov - outer(c) * vol;
+    let trace = cov.x_axis.x + cov.y_axis.y + cov.z_axis.z;
+    let inertia = (glam::DMat3::from_diagonal(DVec3::splat(trace)) - cov) * density;
+    (vol, o + c, inertia)
+}
+
 /// The checks must reject broken output (else a passing suite proves nothing).
 #[test]
 fn checks_reject_cracks_holes_and_misplaced_fragments() {
@@ -547,4 +608,16 @@ fn checks_reject_cracks_holes_and_misplaced_fragments() {
         }
     }
     assert!(check_set(&mesh, &pattern, &placement, &relabelled).is_err());
+
+    // Mass properties that are not the fragment's: a centre moved by a millionth of the
+    // blast radius, an inertia scaled by a millionth, another fragment's inertia.
+    let mut off_centre = set.clone();
+    off_centre.fragments[0].mass.centroid.x += 0.6e-6;
+    assert!(check_set(&mesh, &pattern, &placement, &off_centre).is_err());
+    let mut heavier = set.clone();
+    heavier.fragments[0].mass.inertia *= 1.0 + 1e-6;
+    assert!(check_set(&mesh, &pattern, &placement, &heavier).is_err());
+    let mut swapped = set.clone();
+    swapped.fragments[0].mass.inertia = set.fragments[1].mass.inertia;
+    assert!(check_set(&mesh, &pattern, &placement, &swapped).is_err());
 }
