@@ -355,9 +355,9 @@ impl Level<'_> {
 }
 
 /// The volume between a patch (triangles `tris` on `pos`, new vertices `movable`) and
-/// the level `w = ½`, to first order: `Σ area · (w − ½) / |∂w/∂n|` over the new vertices
-/// (positive when the level lies outward; at most [`ESTIMATE_SAMPLES`] of them, evenly
-/// strided, scaled to the patch's area), with `w` and its derivative along the vertex
+/// the level `w = ½` on either side of it, to first order: `Σ area · |w − ½| / |∂w/∂n|`
+/// over the new vertices (at most [`ESTIMATE_SAMPLES`] of them, evenly strided, scaled
+/// to the patch's area), with `w` and its derivative along the vertex
 /// normal `n` from central differences across the patch. `None` when some vertex's
 /// level is farther than `limit` by this estimate (the patch spans something else).
 pub(crate) fn estimate(
@@ -401,8 +401,10 @@ pub(crate) fn estimate(
         if d.is_nan() || d >= limit {
             return None;
         }
-        // Inside (w > ½): the level is outward, the solid larger than the patch's.
-        volume += (w - 0.5).signum() * d * area[k];
+        // Unsigned: a level that weaves to both sides of the patch (the zigzag of a
+        // loop along a mesh's edges) is as far from it as one to one side, though the
+        // signed volumes would cancel.
+        volume += d * area[k];
     }
     let total: f64 = area.iter().sum();
     Some(if sampled > 0.0 {
