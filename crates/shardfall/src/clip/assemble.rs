@@ -395,36 +395,14 @@ impl Cut<'_> {
             }
             piece_of.push(root_piece[r]);
         }
-        // Each piece's mass integral from the group's vertex terms (about the group's
-        // origin, as for one piece), before anything else uses the scratch's terms.
-        let mut sums = vec![MassSums::default(); pieces as usize];
-        {
-            let local = &scratch.mass_local;
-            for (t, &p) in group.indices.iter().zip(&piece_of) {
-                let [a, b, c] = t.map(|x| local[x as usize]);
-                sums[p as usize].add(a, b, c);
-            }
-        }
         if pieces > 1 {
-            pieces = merge_cavities(&group.indices, &mut piece_of, &mut sums, &group.positions);
+            pieces = merge_cavities(&group.indices, &mut piece_of, pieces, &group.positions);
         }
         let split = group.split(&piece_of, pieces as usize, self.mesh);
-        let (origin, density) = (group.origin, self.options.density);
         let pieces = split
             .into_iter()
-            .zip(&sums)
-            .map(|((mesh, bounds), summed)| {
-                // The group's sums hold a piece as well as its own would when the group's
-                // origin is within the piece's size of it (always so for the piece of
-                // the group's first vertex); a piece farther off, and, as for one piece,
-                // a volume that may be rounding, are summed again about the bounds centre.
-                let size = (bounds.1 - bounds.0).length();
-                let near = (bounds.0 + bounds.1 - 2.0 * origin).length() <= 2.0 * size;
-                let summed = near.then(|| summed.finish(origin, density));
-                let mass = match summed {
-                    Some(m) if m.volume.abs() >= DUST * size * size * size => Some(m),
-                    _ => self.piece_mass(&mesh, bounds, scratch),
-                };
+            .map(|(mesh, bounds)| {
+                let mass = self.piece_mass(&mesh, bounds, scratch);
                 PieceOut {
                     mesh,
                     bounds,
@@ -1026,26 +1004,24 @@ fn interp_uv(mesh: &Mesh, attr: Attr, corners: [u32; 3]) -> Vec2 {
 
 /// Joins each piece of negative volume (the wall of a cavity that lies inside the cell
 /// without touching its faces) to the smallest piece of positive volume around it, so a
-/// fragment with a hollow is one fragment. `sums` holds each piece's mass integral (all
-/// about one origin); pieces are renumbered by first triangle, their sums merged to
-/// match, and the new count is returned.
-fn merge_cavities(
-    tris: &[[u32; 3]],
-    piece_of: &mut [u32],
-    sums: &mut Vec<MassSums>,
-    pos: &[DVec3],
-) -> u32 {
-    let n = sums.len();
-    // Six times the volume: only signs and comparisons are used.
-    let volume: Vec<f64> = sums.iter().map(MassSums::volume6).collect();
-    if volume.iter().all(|v| *v >= 0.0) {
-        return n as u32;
-    }
+/// fragment with a hollow is one fragment. Pieces are renumbered by first triangle; the
+/// new count is returned. Pieces that are all positive cost one volume pass.
+fn merge_cavities(tris: &[[u32; 3]], piece_of: &mut [u32], pieces: u32, pos: &[DVec3]) -> u32 {
+    let n = pieces as usize;
+    let mut origin: Vec<Option<DVec3>> = vec![None; n];
+    let mut volume = vec![0.0f64; n];
     let mut first = vec![usize::MAX; n];
-    for (i, &k) in piece_of.iter().enumerate() {
-        if first[k as usize] == usize::MAX {
-            first[k as usize] = i;
+    for (i, v) in tris.iter().enumerate() {
+        let k = piece_of[i] as usize;
+        let [a, b, c] = v.map(|x| pos[x as usize]);
+        let o = *origin[k].get_or_insert(a);
+        volume[k] += (a - o).dot((b - o).cross(c - o)) / 6.0;
+        if first[k] == usize::MAX {
+            first[k] = i;
         }
+    }
+    if volume.iter().all(|v| *v >= 0.0) {
+        return pieces;
     }
     let winding = |k: usize, p: DVec3| -> f64 {
         let mut sum = 0.0;
@@ -1057,7 +1033,7 @@ fn merge_cavities(
         }
         sum / (4.0 * std::f64::consts::PI)
     };
-    let mut target: Vec<u32> = (0..n as u32).collect();
+    let mut target: Vec<u32> = (0..pieces).collect();
     for cav in (0..n).filter(|&k| volume[k] < 0.0) {
         let [a, b, c] = tris[first[cav]].map(|x| pos[x as usize]);
         let p = (a + b + c) / 3.0;
@@ -1079,11 +1055,5 @@ fn merge_cavities(
         }
         *p = renumber[g];
     }
-    // Every piece has a triangle, so every target has its new number.
-    let mut merged = vec![MassSums::default(); next as usize];
-    for (k, s) in sums.iter().enumerate() {
-        merged[renumber[target[k] as usize] as usize].merge(s);
-    }
-    *sums = merged;
     next
 }

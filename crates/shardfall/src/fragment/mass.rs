@@ -139,20 +139,6 @@ impl MassSums {
         }
     }
 
-    /// Adds another body's sums, taken about the same origin.
-    pub(crate) fn merge(&mut self, other: &MassSums) {
-        self.v += other.v;
-        self.m1 += other.m1;
-        for i in 0..6 {
-            self.m2[i] += other.m2[i];
-        }
-    }
-
-    /// The signed volume of the sums, times six.
-    pub(crate) fn volume6(&self) -> f64 {
-        self.v
-    }
-
     /// The mass properties of the sums, about `origin` (the one the terms were taken
     /// about), for `density`.
     pub(crate) fn finish(&self, origin: DVec3, density: f64) -> MassProperties {
