@@ -2,7 +2,8 @@
 //!
 //! [`check_set`] is the whole contract of [`Fracturer::fracture`] on a valid input:
 //! closed, outward, 2-manifold fragments (testkit's independent checker), volume
-//! conserved, every vertex inside its cell, caps on the cell's planes and marked
+//! conserved, each fragment's mass, centre of mass and inertia those of its mesh
+//! ([`mass_moments`]), every vertex inside its cell, caps on the cell's planes and marked
 //! [`SurfaceId::INTERIOR`], the exterior surface areas kept per source surface, bonds
 //! that account for every cap, and neighbours that conform bit for bit
 //! ([`check_conforming`]).
@@ -543,6 +544,7 @@ pub fn mass_moments(mesh: &Mesh, density: f64) -> (f64, DVec3, glam::DMat3) {
         return (0.0, DVec3::ZERO, glam::DMat3::ZERO);
     };
     let o = (lo + hi) * 0.5;
+    let outer = |p: DVec3| glam::DMat3::from_cols(p * p.x, p * p.y, p * p.z);
     let (mut vol, mut first) = (0.0, DVec3::ZERO);
     let mut cov = glam::DMat3::ZERO;
     for t in 0..mesh.triangle_count() {
@@ -551,14 +553,12 @@ pub fn mass_moments(mesh: &Mesh, density: f64) -> (f64, DVec3, glam::DMat3) {
         let s = a + b + c;
         vol += v;
         first += v * s / 4.0;
-        let outer = |p: DVec3| glam::DMat3::from_cols(p * p.x, p * p.y, p * p.z);
         cov += (outer(a) + outer(b) + outer(c) + outer(s)) * (v / 20.0);
     }
     if vol == 0.0 {
         return (0.0, o, glam::DMat3::ZERO);
     }
     let c = first / vol;
-    let outer = |p: DVec3| glam::DMat3::from_cols(p * p.x, p * p.y, p * p.z);
     // About the centre of mass (parallel axis), then I = tr(C)·1 − C.
     let cov = cov - outer(c) * vol;
     let trace = cov.x_axis.x + cov.y_axis.y + cov.z_axis.z;
